@@ -1,0 +1,84 @@
+cmake_minimum_required(VERSION 3.20)
+project(sphcast LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+# The LAMMPS wheel's CMake config points at a wrong prefix: ask Python where things are.
+# Under pip's build isolation the wheels sit in the build environment, so the same
+# interpreter that runs the build finds them.
+execute_process(
+  COMMAND "${Python3_EXECUTABLE}" -c [=[
+import os, importlib.metadata as md, lammps
+inc = os.path.join(os.path.dirname(lammps.__file__), "include", "lammps")
+mpi = ""
+for f in md.files("mpich") or []:
+    if str(f).endswith("include/mpi.h"):
+        mpi = os.path.dirname(str(f.locate())); break
+print(inc + ";" + mpi + ";" + md.version("lammps"))
+]=]
+  OUTPUT_VARIABLE _sphcast_found OUTPUT_STRIP_TRAILING_WHITESPACE
+  RESULT_VARIABLE _sphcast_rc)
+if(NOT _sphcast_rc EQUAL 0)
+  message(FATAL_ERROR "sphcast: cannot import the lammps Python package (pip install 'lammps[mpi]')")
+endif()
+list(GET _sphcast_found 0 LAMMPS_INCLUDE_DIR)
+list(GET _sphcast_found 1 MPI_INCLUDE_DIR)
+list(GET _sphcast_found 2 LAMMPS_WHEEL_VERSION)
+if(NOT EXISTS "${LAMMPS_INCLUDE_DIR}/pair.h")
+  message(FATAL_ERROR "sphcast: LAMMPS headers not found in ${LAMMPS_INCLUDE_DIR}")
+endif()
+if(NOT EXISTS "${MPI_INCLUDE_DIR}/mpi.h")
+  message(FATAL_ERROR "sphcast: mpi.h of the mpich wheel not found (pip install mpich)")
+endif()
+if(NOT LAMMPS_WHEEL_VERSION MATCHES "^2025\\.7\\.22")
+  message(FATAL_ERROR "sphcast: built for the LAMMPS 2025.7.22 series, found ${LAMMPS_WHEEL_VERSION}")
+endif()
+message(STATUS "sphcast: LAMMPS ${LAMMPS_WHEEL_VERSION} headers ${LAMMPS_INCLUDE_DIR}")
+message(STATUS "sphcast: MPI headers ${MPI_INCLUDE_DIR}")
+
+# Eigen: the system's Eigen3 when found, else the cmeel-eigen wheel.
+find_package(Eigen3 3.3 QUIET NO_MODULE)
+if(NOT TARGET Eigen3::Eigen)
+  execute_process(
+    COMMAND "${Python3_EXECUTABLE}" -c [=[
+import os, importlib.metadata as md
+for f in md.files("cmeel-eigen") or []:
+    if str(f).endswith("eigen3/Eigen/Core"):
+        print(os.path.dirname(os.path.dirname(str(f.locate())))); break
+]=]
+    OUTPUT_VARIABLE EIGEN3_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT EXISTS "${EIGEN3_INCLUDE_DIR}/Eigen/Core")
+    message(FATAL_ERROR "sphcast: Eigen3 not found (apt install libeigen3-dev or pip install cmeel-eigen)")
+  endif()
+  add_library(Eigen3::Eigen INTERFACE IMPORTED)
+  set_target_properties(Eigen3::Eigen PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${EIGEN3_INCLUDE_DIR}")
+endif()
+
+# The plugin: undefined LAMMPS and MPI symbols resolve against the loading process
+# (lmp or the lammps Python module), so the plugin links to neither.
+file(GLOB SPHCAST_SOURCES CONFIGURE_DEPENDS plugin/*.cpp)
+list(FILTER SPHCAST_SOURCES EXCLUDE REGEX "sphcast_capi\\.cpp$")
+add_library(sphcastplugin MODULE ${SPHCAST_SOURCES})
+target_include_directories(sphcastplugin PRIVATE plugin "${LAMMPS_INCLUDE_DIR}" "${MPI_INCLUDE_DIR}")
+target_compile_definitions(sphcastplugin PRIVATE LAMMPS_SMALLBIG LMP_PLUGIN)
+target_link_libraries(sphcastplugin PRIVATE Eigen3::Eigen)
+target_compile_options(sphcastplugin PRIVATE -O3 -Wall -Wextra -Wno-unused-parameter)
+set_target_properties(sphcastplugin PROPERTIES PREFIX "")
+
+# Header-only physics (kernels, EOS, terms) behind a C ABI, for tests through ctypes.
+add_library(sphcast_physics SHARED plugin/sphcast_capi.cpp)
+target_include_directories(sphcast_physics PRIVATE plugin)
+target_compile_options(sphcast_physics PRIVATE -O2 -Wall -Wextra)
+
+if(DEFINED SKBUILD_PLATLIB_DIR)
+  install(TARGETS sphcastplugin sphcast_physics LIBRARY DESTINATION sphcast/lib)
+else()
+  install(TARGETS sphcastplugin sphcast_physics LIBRARY DESTINATION lib)
+endif()

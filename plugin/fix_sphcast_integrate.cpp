@@ -1,0 +1,453 @@
+/* ----------------------------------------------------------------------
+   sphcast: fix sphcast/integrate
+
+   Leap-frog in kick-drift-kick form (Song et al. 2019, eqs. 4-5; model.md section 3):
+     v(t+dt/2)   = v(t)   + dt/2 a(t)             rho(t+dt/2) = rho(t) + dt/2 drho(t)
+     x(t+dt)     = x(t)   + dt v(t+dt/2)
+     forces at t+dt with the predictors   vest = v(t) + dt a(t),  rho* = rho(t) + dt drho(t)
+     v(t+dt)     = v(t+dt/2)   + dt/2 a(t+dt)     rho(t+dt) = rho(t+dt/2) + dt/2 drho(t+dt)
+   With dt/cfl the step is set after every step from
+     dt = min( C h/(c0 + |v|),  Cf sqrt(h/|a|),  Cv rho h^2/mu )   over the group,
+   clamped by dt/max; below dt/min the run stops naming the particle and the limit.
+------------------------------------------------------------------------- */
+
+#include "fix_sphcast_integrate.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "output.h"
+#include "pair.h"
+#include "update.h"
+#include "utils.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+static const char *const LIMIT_NAME[3] = {"CFL (acoustic) limit C h/(c0+|v|)",
+                                          "force limit Cf sqrt(h/|a|)",
+                                          "viscous limit Cv rho h^2/mu"};
+
+/* ---------------------------------------------------------------------- */
+
+FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), rho_half(nullptr), adaptive(0), c_cfl(0.25), c_force(0.25),
+    c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
+    c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
+    shift_surface(0.0), pair(nullptr), vec_step(-1)
+{
+  time_integrate = 1;
+  vector_flag = 1;
+  size_vector = 3;
+  global_freq = 1;
+  extvector = 0;
+  comm_forward = 3;
+
+  int iarg = 3;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
+    const char *val = arg[iarg + 1];
+    double x = utils::numeric(FLERR, val, false, lmp);
+    if (key == "dt/cfl") {
+      adaptive = 1;
+      c_cfl = x;
+      if (!(x > 0.0 && x <= 1.0))
+        error->all(FLERR, "Fix sphcast/integrate: dt/cfl {} must be in (0,1]", val);
+    } else if (key == "dt/force") {
+      c_force = x;
+      if (!(x > 0.0 && x <= 1.0))
+        error->all(FLERR, "Fix sphcast/integrate: dt/force {} must be in (0,1]", val);
+    } else if (key == "dt/visc") {
+      c_visc = x;
+      if (!(x > 0.0 && x <= 1.0))
+        error->all(FLERR, "Fix sphcast/integrate: dt/visc {} must be in (0,1]", val);
+    } else if (key == "shift") {
+      shift_on = 1;
+      shift_A = x;
+      if (!(x > 0.0)) error->all(FLERR, "Fix sphcast/integrate: shift {} must be > 0", val);
+    } else if (key == "dt/max") {
+      dt_max = x;
+      if (!(x > 0.0)) error->all(FLERR, "Fix sphcast/integrate: dt/max {} must be > 0", val);
+    } else if (key == "dt/min") {
+      dt_min = x;
+      if (!(x >= 0.0)) error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be >= 0", val);
+    } else {
+      error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
+    }
+    iarg += 2;
+  }
+  if (dt_min >= dt_max)
+    error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be below dt/max {}", dt_min, dt_max);
+  if (!adaptive && (dt_min > 0.0 || dt_max < std::numeric_limits<double>::max()))
+    error->all(FLERR, "Fix sphcast/integrate: dt/min and dt/max need dt/cfl");
+
+  if (!atom->rho_flag || !atom->vest_flag)
+    error->all(FLERR, "Fix sphcast/integrate requires atom_style sph (rho, drho, vest)");
+
+  if (adaptive) nevery = 1;
+  vec[0] = vec[1] = vec[2] = 0.0;
+
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+  for (int i = 0; i < atom->nlocal; i++) rho_half[i] = atom->rho[i];
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixSPHCastIntegrate::~FixSPHCastIntegrate()
+{
+  if (modify->get_fix_by_id(id)) atom->delete_callback(id, Atom::GROW);
+  memory->destroy(rho_half);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixSPHCastIntegrate::setmask()
+{
+  int mask = 0;
+  mask |= INITIAL_INTEGRATE;
+  mask |= FINAL_INTEGRATE;
+  mask |= PRE_FORCE;    // only so that setup_pre_force() is called
+  if (adaptive) mask |= END_OF_STEP;
+  return mask;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::init()
+{
+  dtv = update->dt;
+  dtf = 0.5 * update->dt;
+
+  pair = force->pair_match("^sphcast", 0);
+  if (!pair) error->all(FLERR, "Fix sphcast/integrate requires pair_style sphcast");
+  int dim;
+  rho0 = (double *) pair->extract("rho0", dim);
+  c0 = (double *) pair->extract("c0", dim);
+  mu = (double *) pair->extract("mu", dim);
+  double *hp = (double *) pair->extract("h", dim);
+  if (!rho0 || !c0 || !mu || !hp)
+    error->all(FLERR, "Fix sphcast/integrate: pair sphcast does not provide rho0, c0, mu, h");
+  h = *hp;
+
+  if (shift_on) {
+    // particle spacing from the particle volume m / rho0, averaged over the group
+    const int *type = atom->type;
+    const int *mask = atom->mask;
+    const double d = domain->dimension;
+    double loc[2] = {0.0, 0.0}, glob[2];
+    for (int i = 0; i < atom->nlocal; i++)
+      if (mask[i] & groupbit) {
+        const double m = atom->rmass ? atom->rmass[i] : atom->mass[type[i]];
+        loc[0] += std::pow(m / rho0[type[i]], 1.0 / d);
+        loc[1] += 1.0;
+      }
+    MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, world);
+    shift_dx = glob[1] > 0.0 ? glob[0] / glob[1] : 0.5 * h;
+    shift_surface = domain->dimension == 3 ? 2.4 : 1.5;    // div r below this: free surface
+  }
+
+  if (utils::strmatch(update->integrate_style, "^respa"))
+    error->all(FLERR, "Fix sphcast/integrate does not support run_style respa");
+}
+
+/* ----------------------------------------------------------------------
+   before the setup forces: velocities given by the deck are the force-time velocities
+------------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::setup_pre_force(int)
+{
+  double **v = atom->v;
+  double **vest = atom->vest;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) {
+      vest[i][0] = v[i][0];
+      vest[i][1] = v[i][1];
+      vest[i][2] = v[i][2];
+    }
+  comm->forward_comm(this);
+}
+
+void FixSPHCastIntegrate::setup(int)
+{
+  if (adaptive) end_of_step();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::initial_integrate(int)
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double **f = atom->f;
+  double **vest = atom->vest;
+  double *rho = atom->rho;
+  const double *drho = atom->drho;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double dtfm = dtf / (rmass ? rmass[i] : mass[type[i]]);
+    v[i][0] += dtfm * f[i][0];
+    v[i][1] += dtfm * f[i][1];
+    v[i][2] += dtfm * f[i][2];
+    vest[i][0] = v[i][0] + dtfm * f[i][0];
+    vest[i][1] = v[i][1] + dtfm * f[i][1];
+    vest[i][2] = v[i][2] + dtfm * f[i][2];
+    rho_half[i] = rho[i] + dtf * drho[i];
+    rho[i] = rho_half[i] + dtf * drho[i];
+    x[i][0] += dtv * v[i][0];
+    x[i][1] += dtv * v[i][1];
+    x[i][2] += dtv * v[i][2];
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::final_integrate()
+{
+  double **v = atom->v;
+  double **f = atom->f;
+  double *rho = atom->rho;
+  const double *drho = atom->drho;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double dtfm = dtf / (rmass ? rmass[i] : mass[type[i]]);
+    v[i][0] += dtfm * f[i][0];
+    v[i][1] += dtfm * f[i][1];
+    v[i][2] += dtfm * f[i][2];
+    rho[i] = rho_half[i] + dtf * drho[i];
+  }
+  if (shift_on) shift_positions();
+}
+
+/* ----------------------------------------------------------------------
+   Fickian particle shifting (Lind et al. 2012; Skillen et al. 2013):
+     dr_i = - A h |v_i| dt grad C_i,   |dr_i| <= 0.1 h
+   Near a free surface (div r < 1.5 in 2D, 2.4 in 3D) only the part tangential to the
+   surface (normal along grad C) is kept, so the surface does not diffuse.
+------------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::shift_positions()
+{
+  int dim;
+  double **gc = (double **) pair->extract("shift/gradc", dim);
+  if (!gc) return;
+  double **x = atom->x;
+  double **v = atom->v;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const double dmax = 0.1 * h;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double vv = std::sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    const double D = shift_A * h * vv * dtv;
+    double d[3] = {-D * gc[i][0], -D * gc[i][1], -D * gc[i][2]};
+    if (gc[i][3] < shift_surface) {
+      const double g2 = gc[i][0] * gc[i][0] + gc[i][1] * gc[i][1] + gc[i][2] * gc[i][2];
+      if (g2 > 0.0) {
+        const double dn = (d[0] * gc[i][0] + d[1] * gc[i][1] + d[2] * gc[i][2]) / g2;
+        for (int k = 0; k < 3; k++) d[k] -= dn * gc[i][k];
+      }
+    }
+    const double dl = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double s = dl > dmax ? dmax / dl : 1.0;
+    x[i][0] += s * d[0];
+    x[i][1] += s * d[1];
+    x[i][2] += s * d[2];
+  }
+}
+
+void *FixSPHCastIntegrate::extract(const char *str, int &dim)
+{
+  dim = 0;
+  if (strcmp(str, "shift/on") == 0) return (void *) &shift_on;
+  if (strcmp(str, "shift/dx") == 0) return (void *) &shift_dx;
+  return nullptr;
+}
+
+/* ----------------------------------------------------------------------
+   smallest admissible step over the group; stops the run below dt/min
+------------------------------------------------------------------------- */
+
+double FixSPHCastIntegrate::adaptive_dt()
+{
+  double **v = atom->v;
+  double **f = atom->f;
+  const double *rho = atom->rho;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+
+  double best = std::numeric_limits<double>::max();
+  int which = 0;
+  tagint who = 0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const int t = type[i];
+    const double vv = std::sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    const double m = rmass ? rmass[i] : mass[t];
+    const double a = std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]) / m;
+    double lim[3];
+    lim[0] = c_cfl * h / (c0[t] + vv);
+    lim[1] = a > 0.0 ? c_force * std::sqrt(h / a) : std::numeric_limits<double>::max();
+    lim[2] = mu[t] > 0.0 ? c_visc * rho[i] * h * h / mu[t] : std::numeric_limits<double>::max();
+    for (int k = 0; k < 3; k++)
+      if (lim[k] < best) {
+        best = lim[k];
+        which = k;
+        who = tag[i];
+      }
+  }
+
+  struct {
+    double value;
+    int rank;
+  } in{best, comm->me}, out{0.0, 0};
+  MPI_Allreduce(&in, &out, 1, MPI_DOUBLE_INT, MPI_MINLOC, world);
+  if (out.value < dt_min) {
+    double info[2] = {(double) who, (double) which};
+    MPI_Bcast(info, 2, MPI_DOUBLE, out.rank, world);
+    error->all(FLERR,
+               "Fix sphcast/integrate: time step {:.6g} below dt/min {:.6g} at step {}: particle "
+               "{} set it by the {}",
+               out.value, dt_min, update->ntimestep, (tagint) info[0], LIMIT_NAME[(int) info[1]]);
+  }
+  return std::min(out.value, dt_max);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::end_of_step()
+{
+  const double dt = adaptive_dt();
+  if (dt == update->dt) return;
+  update->update_time();    // keep update->atime right across the change
+  update->dt = dt;
+  update->dt_default = 0;
+  if (force->pair) force->pair->reset_dt();
+  for (auto &ifix : modify->get_fix_list()) ifix->reset_dt();
+  output->reset_dt();
+}
+
+void FixSPHCastIntegrate::reset_dt()
+{
+  dtv = update->dt;
+  dtf = 0.5 * update->dt;
+}
+
+/* ----------------------------------------------------------------------
+   thermo vector: dt, max |v|, max |rho/rho0 - 1| over the group
+------------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::update_vector()
+{
+  if (vec_step == update->ntimestep) return;
+  vec_step = update->ntimestep;
+  double **v = atom->v;
+  const double *rho = atom->rho;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  double loc[2] = {0.0, 0.0};
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double vv = v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2];
+    loc[0] = std::max(loc[0], vv);
+    loc[1] = std::max(loc[1], std::fabs(rho[i] / rho0[type[i]] - 1.0));
+  }
+  double glob[2];
+  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_MAX, world);
+  vec[0] = update->dt;
+  vec[1] = std::sqrt(glob[0]);
+  vec[2] = glob[1];
+}
+
+double FixSPHCastIntegrate::compute_vector(int n)
+{
+  if (!rho0) return 0.0;
+  update_vector();
+  return vec[n];
+}
+
+/* ----------------------------------------------------------------------
+   per-atom rho_half migrates with its atom
+------------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::grow_arrays(int nmax)
+{
+  memory->grow(rho_half, nmax, "sphcast/integrate:rho_half");
+}
+
+void FixSPHCastIntegrate::copy_arrays(int i, int j, int)
+{
+  rho_half[j] = rho_half[i];
+}
+
+int FixSPHCastIntegrate::pack_exchange(int i, double *buf)
+{
+  buf[0] = rho_half[i];
+  return 1;
+}
+
+int FixSPHCastIntegrate::unpack_exchange(int nlocal, double *buf)
+{
+  rho_half[nlocal] = buf[0];
+  return 1;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixSPHCastIntegrate::pack_forward_comm(int n, int *list, double *buf, int, int *)
+{
+  double **vest = atom->vest;
+  int m = 0;
+  for (int k = 0; k < n; k++) {
+    const int j = list[k];
+    buf[m++] = vest[j][0];
+    buf[m++] = vest[j][1];
+    buf[m++] = vest[j][2];
+  }
+  return m;
+}
+
+void FixSPHCastIntegrate::unpack_forward_comm(int n, int first, double *buf)
+{
+  double **vest = atom->vest;
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    vest[i][0] = buf[m++];
+    vest[i][1] = buf[m++];
+    vest[i][2] = buf[m++];
+  }
+}
+
+double FixSPHCastIntegrate::memory_usage()
+{
+  return (double) atom->nmax * sizeof(double);
+}

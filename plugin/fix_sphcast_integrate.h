@@ -1,0 +1,61 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   sphcast: fix sphcast/integrate, leap-frog (kick-drift-kick) of v, rho, x with an
+   optional CFL-adaptive time step. See docs/fix_sphcast_integrate.md.
+------------------------------------------------------------------------- */
+
+#ifndef LMP_FIX_SPHCAST_INTEGRATE_H
+#define LMP_FIX_SPHCAST_INTEGRATE_H
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+class FixSPHCastIntegrate : public Fix {
+ public:
+  FixSPHCastIntegrate(class LAMMPS *, int, char **);
+  ~FixSPHCastIntegrate() override;
+  int setmask() override;
+  void init() override;
+  void setup_pre_force(int) override;
+  void pre_force(int) override {}
+  void setup(int) override;
+  void initial_integrate(int) override;
+  void final_integrate() override;
+  void end_of_step() override;
+  void reset_dt() override;
+  double compute_vector(int) override;
+
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_forward_comm(int, int *, double *, int, int *) override;
+  void unpack_forward_comm(int, int, double *) override;
+  double memory_usage() override;
+  void *extract(const char *, int &) override;
+
+ protected:
+  double dtv, dtf;
+  double *rho_half;    // rho(t + dt/2) between the two kicks (migrates with the atom)
+
+  // adaptive step
+  int adaptive;
+  double c_cfl, c_force, c_visc, dt_max, dt_min;
+  double *rho0, *c0, *mu;    // per type, from pair sphcast
+  double h;
+
+  // particle shifting (opt-in)
+  int shift_on;
+  double shift_A, shift_dx, shift_surface;
+  class Pair *pair;
+  void shift_positions();
+
+  bigint vec_step;
+  double vec[3];
+  void update_vector();
+  double adaptive_dt();
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

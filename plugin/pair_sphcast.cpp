@@ -1,0 +1,459 @@
+/* ----------------------------------------------------------------------
+   sphcast: pair_style sphcast
+
+   Weakly compressible SPH after Song et al., Foundry Technology 40(3):249 (2019):
+   continuity (eq. 1) into drho, the symmetric pressure term and the laminar (Morris)
+   viscous term of the momentum equation (eq. 2), Tait EOS (eq. 3).
+   The hot loop is one template instance chosen once per compute() by
+   (dimension, kernel, viscosity, evflag, newton_pair).
+------------------------------------------------------------------------- */
+
+#include "pair_sphcast.h"
+
+#include "sphcast_kernels.h"
+#include "sphcast_physics.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "fix.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "utils.h"
+
+#include <cmath>
+#include <algorithm>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace sphcast;
+
+/* ---------------------------------------------------------------------- */
+
+PairSPHCast::PairSPHCast(LAMMPS *lmp) :
+    Pair(lmp), rho0(nullptr), c0(nullptr), mu(nullptr), B(nullptr), gamma(7.0), pb(0.0),
+    h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), kernel_kind(KERNEL_CUBIC),
+    visc_kind(VISC_LAMINAR), hpair(nullptr), nmax_gradc(0)
+{
+  restartinfo = 0;
+  single_enable = 0;
+  one_coeff = 0;
+  manybody_flag = 0;
+  comm_forward = 0;
+  comm_reverse = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+PairSPHCast::~PairSPHCast()
+{
+  memory->destroy(gradc);
+  if (allocated) {
+    memory->destroy(setflag);
+    memory->destroy(cutsq);
+    memory->destroy(hpair);
+    memory->destroy(rho0);
+    memory->destroy(c0);
+    memory->destroy(mu);
+    memory->destroy(B);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairSPHCast::allocate()
+{
+  allocated = 1;
+  const int n = atom->ntypes;
+  memory->create(setflag, n + 1, n + 1, "pair:setflag");
+  memory->create(cutsq, n + 1, n + 1, "pair:cutsq");
+  memory->create(hpair, n + 1, n + 1, "pair:hpair");
+  memory->create(rho0, n + 1, "pair:rho0");
+  memory->create(c0, n + 1, "pair:c0");
+  memory->create(mu, n + 1, "pair:mu");
+  memory->create(B, n + 1, "pair:B");
+  for (int i = 0; i <= n; i++) {
+    rho0[i] = c0[i] = mu[i] = B[i] = 0.0;
+    for (int j = 0; j <= n; j++) {
+      setflag[i][j] = 0;
+      hpair[i][j] = 0.0;
+      cutsq[i][j] = 0.0;
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   pair_style sphcast kernel cubic|wendland [viscosity laminar|none] [gamma G] [pb PB]
+------------------------------------------------------------------------- */
+
+void PairSPHCast::settings(int narg, char **arg)
+{
+  if (narg < 2) utils::missing_cmd_args(FLERR, "pair_style sphcast", error);
+  bool have_kernel = false;
+  int iarg = 0;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "Pair style sphcast: keyword {} needs a value", key);
+    const std::string val = arg[iarg + 1];
+    if (key == "kernel") {
+      if (val == "cubic") kernel_kind = KERNEL_CUBIC;
+      else if (val == "wendland") kernel_kind = KERNEL_WENDLAND;
+      else error->all(FLERR, "Pair style sphcast: unknown kernel {} (cubic or wendland)", val);
+      have_kernel = true;
+    } else if (key == "viscosity") {
+      if (val == "laminar") visc_kind = VISC_LAMINAR;
+      else if (val == "none") visc_kind = VISC_NONE;
+      else error->all(FLERR, "Pair style sphcast: unknown viscosity {} (laminar or none)", val);
+    } else if (key == "gamma") {
+      gamma = utils::numeric(FLERR, val, false, lmp);
+      if (!(gamma >= 1.0)) error->all(FLERR, "Pair style sphcast: gamma {} must be >= 1", val);
+    } else if (key == "pb") {
+      pb = utils::numeric(FLERR, val, false, lmp);
+      if (!(pb >= 0.0)) error->all(FLERR, "Pair style sphcast: pb {} must be >= 0", val);
+    } else {
+      error->all(FLERR, "Pair style sphcast: unknown keyword {}", key);
+    }
+    iarg += 2;
+  }
+  if (!have_kernel)
+    error->all(FLERR, "Pair style sphcast: the kernel keyword is required (kernel cubic|wendland)");
+}
+
+/* ----------------------------------------------------------------------
+   pair_coeff I J rho0 c0 mu h
+------------------------------------------------------------------------- */
+
+void PairSPHCast::coeff(int narg, char **arg)
+{
+  if (narg < 6) utils::missing_cmd_args(FLERR, "pair_coeff (sphcast)", error);
+  if (narg > 6)
+    error->all(FLERR, "Pair_coeff sphcast: expected I J rho0 c0 mu h, extra word {}", arg[6]);
+  if (!allocated) allocate();
+
+  int ilo, ihi, jlo, jhi;
+  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+
+  const double rho0_one = utils::numeric(FLERR, arg[2], false, lmp);
+  const double c0_one = utils::numeric(FLERR, arg[3], false, lmp);
+  const double mu_one = utils::numeric(FLERR, arg[4], false, lmp);
+  const double h_one = utils::numeric(FLERR, arg[5], false, lmp);
+  if (!(rho0_one > 0.0)) error->all(FLERR, "Pair_coeff sphcast: rho0 {} must be > 0", arg[2]);
+  if (!(c0_one > 0.0)) error->all(FLERR, "Pair_coeff sphcast: c0 {} must be > 0", arg[3]);
+  if (!(mu_one >= 0.0)) error->all(FLERR, "Pair_coeff sphcast: mu {} must be >= 0", arg[4]);
+  if (!(h_one > 0.0)) error->all(FLERR, "Pair_coeff sphcast: h {} must be > 0", arg[5]);
+
+  int count = 0;
+  for (int i = ilo; i <= ihi; i++) {
+    rho0[i] = rho0_one;
+    c0[i] = c0_one;
+    mu[i] = mu_one;
+    for (int j = std::max(jlo, i); j <= jhi; j++) {
+      hpair[i][j] = h_one;
+      setflag[i][j] = 1;
+      count++;
+    }
+  }
+  if (count == 0) error->all(FLERR, "Pair_coeff sphcast: incorrect args for pair coefficients");
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairSPHCast::init_style()
+{
+  if (!atom->rho_flag || !atom->vest_flag)
+    error->all(FLERR, "Pair style sphcast requires atom_style sph (rho, drho, vest)");
+  if (domain->dimension != 2 && domain->dimension != 3)
+    error->all(FLERR, "Pair style sphcast: dimension {} not supported", domain->dimension);
+
+  // one smoothing length for all interacting type pairs
+  h_global = 0.0;
+  const int n = atom->ntypes;
+  for (int i = 1; i <= n; i++)
+    for (int j = i; j <= n; j++) {
+      if (!setflag[i][j]) continue;
+      if (h_global == 0.0) h_global = hpair[i][j];
+      else if (hpair[i][j] != h_global)
+        error->all(FLERR,
+                   "Pair style sphcast: all type pairs must share one h (found {} and {} for "
+                   "types {} {})",
+                   h_global, hpair[i][j], i, j);
+    }
+  for (int i = 1; i <= n; i++) B[i] = rho0[i] * c0[i] * c0[i] / gamma;
+
+  // shifting is a keyword of fix sphcast/integrate; its gradient is summed in this loop
+  shift_on = 0;
+  shift_dx_ptr = nullptr;
+  for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
+    int dim;
+    auto *on = (int *) ifix->extract("shift/on", dim);
+    if (on && *on) {
+      shift_on = 1;
+      shift_dx_ptr = (double *) ifix->extract("shift/dx", dim);    // set in the fix's init()
+    }
+  }
+  comm_reverse = shift_on ? 4 : 0;
+
+  neighbor->add_request(this);
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairSPHCast::init_one(int i, int j)
+{
+  if (setflag[i][j] == 0) {
+    if (setflag[i][i] && setflag[j][j]) {
+      if (hpair[i][i] != hpair[j][j])
+        error->all(FLERR, "Pair style sphcast: types {} and {} have different h ({} vs {})", i,
+                   j, hpair[i][i], hpair[j][j]);
+      hpair[i][j] = hpair[i][i];
+    } else
+      error->all(FLERR, "Pair style sphcast: pair_coeff for types {} {} is not set", i, j);
+  }
+  hpair[j][i] = hpair[i][j];
+  return 2.0 * hpair[i][j];    // kernel support
+}
+
+/* ---------------------------------------------------------------------- */
+
+void *PairSPHCast::extract(const char *str, int &dim)
+{
+  dim = 1;
+  if (strcmp(str, "rho0") == 0) return (void *) rho0;
+  if (strcmp(str, "c0") == 0) return (void *) c0;
+  if (strcmp(str, "mu") == 0) return (void *) mu;
+  if (strcmp(str, "B") == 0) return (void *) B;
+  dim = 0;
+  if (strcmp(str, "h") == 0) return (void *) &h_global;
+  if (strcmp(str, "gamma") == 0) return (void *) &gamma;
+  if (strcmp(str, "pb") == 0) return (void *) &pb;
+  dim = 2;
+  if (strcmp(str, "shift/gradc") == 0) return (void *) gradc;
+  return nullptr;
+}
+
+/* ----------------------------------------------------------------------
+   per-particle P, 1/rho, mass, mu for owned and ghost particles (once per step)
+------------------------------------------------------------------------- */
+
+void PairSPHCast::precompute()
+{
+  const int nall = atom->nlocal + atom->nghost;
+  if ((int) P_.size() < nall) {
+    const size_t n = nall + nall / 8 + 16;
+    P_.resize(n);
+    irho_.resize(n);
+    m_.resize(n);
+    mu_.resize(n);
+  }
+  const double *rho = atom->rho;
+  const int *type = atom->type;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const double gam = gamma;
+  for (int i = 0; i < nall; i++) {
+    const int t = type[i];
+    TaitEOS eos{rho0[t], B[t], gam, pb};
+    P_[i] = eos.pressure(rho[i]);
+    irho_[i] = 1.0 / rho[i];
+    m_[i] = rmass ? rmass[i] : mass[t];
+    mu_[i] = mu[t];
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairSPHCast::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  precompute();
+  if (domain->dimension == 3) dispatch_kernel<3>();
+  else dispatch_kernel<2>();
+}
+
+template <int DIM> void PairSPHCast::dispatch_kernel()
+{
+  if (kernel_kind == KERNEL_WENDLAND) dispatch_visc<WendlandC2<DIM>>();
+  else dispatch_visc<CubicSpline<DIM>>();
+}
+
+template <class Kernel> void PairSPHCast::dispatch_visc()
+{
+  if (visc_kind == VISC_LAMINAR) dispatch_shift<Kernel, LaminarViscosity>();
+  else dispatch_shift<Kernel, NoViscosity>();
+}
+
+template <class Kernel, class Visc> void PairSPHCast::dispatch_shift()
+{
+  const int nt = force->newton_pair ? 1 : 0;
+  const int ev = evflag ? 1 : 0;
+#define SPHCAST_EVAL(SHIFT)                     \
+  if (ev) {                                     \
+    if (nt) eval<Kernel, Visc, SHIFT, 1, 1>();  \
+    else eval<Kernel, Visc, SHIFT, 1, 0>();     \
+  } else {                                      \
+    if (nt) eval<Kernel, Visc, SHIFT, 0, 1>();  \
+    else eval<Kernel, Visc, SHIFT, 0, 0>();     \
+  }
+  if (shift_on) {
+    SPHCAST_EVAL(FickianShift)
+    if (force->newton_pair) comm->reverse_comm(this);
+  } else {
+    SPHCAST_EVAL(NoShift)
+  }
+#undef SPHCAST_EVAL
+}
+
+/* ----------------------------------------------------------------------
+   the hot loop: one line per term
+------------------------------------------------------------------------- */
+
+template <class Kernel, class Visc, class Shift, int EVFLAG, int NEWTON_PAIR>
+void PairSPHCast::eval()
+{
+  double **x = atom->x;
+  double **f = atom->f;
+  double **vest = atom->vest;
+  double *drho = atom->drho;
+  const int nlocal = atom->nlocal;
+  const double *P = P_.data();
+  const double *irho = irho_.data();
+  const double *m = m_.data();
+  const double *muv = mu_.data();
+
+  Kernel W;
+  W.set_h(h_global);
+  Visc visc;
+  visc.eta2 = 0.0001 * h_global * h_global;    // (0.01 h)^2 regulariser
+  const double cut2 = 4.0 * h_global * h_global;
+  Shift shift;
+  double **gc = gradc;
+  if constexpr (Shift::enabled) {
+    shift_dx = shift_dx_ptr ? *shift_dx_ptr : 0.0;
+    if (!(shift_dx > 0.0)) error->all(FLERR, "Pair style sphcast: shifting spacing not set");
+    shift.iWdx = 1.0 / W.w(shift_dx);
+    const int nall = atom->nlocal + atom->nghost;
+    if (atom->nmax > nmax_gradc) {
+      nmax_gradc = atom->nmax;
+      memory->destroy(gradc);
+      memory->create(gradc, nmax_gradc, 4, "pair:gradc");
+      gc = gradc;
+    }
+    const int nclear = NEWTON_PAIR ? nall : nlocal;
+    for (int k = 0; k < nclear; k++) gc[k][0] = gc[k][1] = gc[k][2] = gc[k][3] = 0.0;
+  }
+
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const double vxi = vest[i][0], vyi = vest[i][1], vzi = vest[i][2];
+    const double Pi = P[i], irhoi = irho[i], mi = m[i], mui = muv[i];
+    double fxi = 0.0, fyi = 0.0, fzi = 0.0, drhoi = 0.0;
+    double gci[4] = {0.0, 0.0, 0.0, 0.0};
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      PairGeom g;
+      g.dx[0] = xi - x[j][0];
+      g.dx[1] = yi - x[j][1];
+      g.dx[2] = zi - x[j][2];
+      const double rsq = g.dx[0] * g.dx[0] + g.dx[1] * g.dx[1] + g.dx[2] * g.dx[2];
+      if (rsq >= cut2 || rsq == 0.0) continue;
+      g.r = std::sqrt(rsq);
+      g.F = W.dwdr(g.r) / g.r;
+
+      const double vij[3] = {vxi - vest[j][0], vyi - vest[j][1], vzi - vest[j][2]};
+      const double irr = irhoi * irho[j];
+      const double mimj = mi * m[j];
+
+      const double fp = mimj * pressure_factor(g, Pi, P[j], irr);    // along x_ij
+      double fv = 0.0;                                                // along v_ij
+      if constexpr (Visc::enabled) fv = mimj * visc.factor(g, mui, muv[j], irr);
+      const double fx = fp * g.dx[0] + fv * vij[0];
+      const double fy = fp * g.dx[1] + fv * vij[1];
+      const double fz = fp * g.dx[2] + fv * vij[2];
+      const double cont = continuity(g, vij);
+
+      fxi += fx;
+      fyi += fy;
+      fzi += fz;
+      drhoi += m[j] * cont;
+      if constexpr (Shift::enabled) {    // grad C and div r, volumes V = m / rho
+        const double gw = shift.weight(W.w(g.r)) * g.F;
+        const double divr = -rsq * g.F;
+        const double vj = m[j] * irho[j], vi = mi * irhoi;
+        gci[0] += vj * gw * g.dx[0];
+        gci[1] += vj * gw * g.dx[1];
+        gci[2] += vj * gw * g.dx[2];
+        gci[3] += vj * divr;
+        if (NEWTON_PAIR || j < nlocal) {
+          gc[j][0] -= vi * gw * g.dx[0];
+          gc[j][1] -= vi * gw * g.dx[1];
+          gc[j][2] -= vi * gw * g.dx[2];
+          gc[j][3] += vi * divr;
+        }
+      }
+      if (NEWTON_PAIR || j < nlocal) {
+        f[j][0] -= fx;
+        f[j][1] -= fy;
+        f[j][2] -= fz;
+        drho[j] += mi * cont;
+      }
+      if (EVFLAG) ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, g.dx[0], g.dx[1],
+                               g.dx[2]);
+    }
+    f[i][0] += fxi;
+    f[i][1] += fyi;
+    f[i][2] += fzi;
+    drho[i] += drhoi;
+    if constexpr (Shift::enabled) {
+      gc[i][0] += gci[0];
+      gc[i][1] += gci[1];
+      gc[i][2] += gci[2];
+      gc[i][3] += gci[3];
+    }
+  }
+
+  if (vflag_fdotr) virial_fdotr_compute();
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairSPHCast::memory_usage()
+{
+  double bytes = Pair::memory_usage();
+  bytes += 4.0 * sizeof(double) * P_.capacity();
+  bytes += 4.0 * sizeof(double) * nmax_gradc;
+  return bytes;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int PairSPHCast::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < 4; k++) buf[m++] = gradc[i][k];
+  return m;
+}
+
+void PairSPHCast::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++) {
+    const int j = list[i];
+    for (int k = 0; k < 4; k++) gradc[j][k] += buf[m++];
+  }
+}

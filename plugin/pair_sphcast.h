@@ -1,0 +1,60 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   sphcast: pair_style sphcast, the paper's weakly compressible SPH fluid.
+   See docs/pair_sphcast.md.
+------------------------------------------------------------------------- */
+
+#ifndef LMP_PAIR_SPHCAST_H
+#define LMP_PAIR_SPHCAST_H
+
+#include "pair.h"
+
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class PairSPHCast : public Pair {
+ public:
+  PairSPHCast(class LAMMPS *);
+  ~PairSPHCast() override;
+  void compute(int, int) override;
+  void settings(int, char **) override;
+  void coeff(int, char **) override;
+  void init_style() override;
+  double init_one(int, int) override;
+  void *extract(const char *, int &) override;
+  double memory_usage() override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
+
+  // per-type fluid properties (ntypes + 1 entries), read by the sphcast fixes
+  double *rho0, *c0, *mu, *B;
+  double gamma, pb;
+  double h_global;    // the one smoothing length all interacting types share
+
+  // shifting support, requested by fix sphcast/integrate shift: grad C (3) and div r (1)
+  int shift_on;
+  double shift_dx;        // particle spacing used in the anti-clumping weight
+  double *shift_dx_ptr;   // owned by the fix
+  double **gradc;
+
+ protected:
+  enum { KERNEL_CUBIC = 0, KERNEL_WENDLAND = 1 };
+  enum { VISC_NONE = 0, VISC_LAMINAR = 1 };
+  int kernel_kind, visc_kind;
+  double **hpair;    // h per type pair as given by pair_coeff (checked to be one value)
+
+  // per-particle quantities, once per step (owned + ghost)
+  std::vector<double> P_, irho_, m_, mu_;
+
+  void allocate();
+  void precompute();
+  int nmax_gradc;
+  template <class Kernel, class Visc, class Shift, int EVFLAG, int NEWTON_PAIR> void eval();
+  template <int DIM> void dispatch_kernel();
+  template <class Kernel> void dispatch_visc();
+  template <class Kernel, class Visc> void dispatch_shift();
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

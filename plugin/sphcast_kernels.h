@@ -1,0 +1,98 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   sphcast: SPH smoothing kernels, header-only, no LAMMPS includes.
+
+   Both kernels have compact support 2h and are normalised for the dimension DIM
+   (1, 2 or 3) chosen at compile time, so the pair loop never tests the dimension.
+   q = r / h.
+
+   Cubic B-spline (Monaghan & Lattanzio 1985, A&A 149:135):
+     W = s_d / h^d * { 1 - 3/2 q^2 + 3/4 q^3     0 <= q < 1
+                     { 1/4 (2 - q)^3             1 <= q < 2
+     s_1 = 2/3, s_2 = 10/(7 pi), s_3 = 1/pi.
+   Wendland C2 (Wendland 1995, Adv. Comput. Math. 4:389; support 2h as in Dehnen & Aly 2012):
+     W = a_d / h^d * (1 - q/2)^4 (2 q + 1),      0 <= q < 2
+     a_1 = 5/8 (the 1D C2 form (1-q/2)^3 (1.5q+1) is used there), a_2 = 7/(4 pi), a_3 = 21/(16 pi).
+------------------------------------------------------------------------- */
+
+#ifndef SPHCAST_KERNELS_H
+#define SPHCAST_KERNELS_H
+
+namespace sphcast {
+
+constexpr double PI = 3.14159265358979323846;
+
+template <int DIM> constexpr double ipow_h(double ih)
+{
+  return DIM == 1 ? ih : (DIM == 2 ? ih * ih : ih * ih * ih);
+}
+
+// Each kernel: precompute with h once (set_h), then w(r) and dwdr(r) are branch-light.
+template <int DIM> struct CubicSpline {
+  static constexpr const char *name = "cubic";
+  double ih = 0.0, norm = 0.0, dnorm = 0.0;
+  void set_h(double h)
+  {
+    ih = 1.0 / h;
+    const double s = DIM == 1 ? 2.0 / 3.0 : (DIM == 2 ? 10.0 / (7.0 * PI) : 1.0 / PI);
+    norm = s * ipow_h<DIM>(ih);
+    dnorm = norm * ih;
+  }
+  double w(double r) const
+  {
+    const double q = r * ih;
+    if (q < 1.0) return norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+    if (q < 2.0) {
+      const double t = 2.0 - q;
+      return norm * 0.25 * t * t * t;
+    }
+    return 0.0;
+  }
+  // dW/dr (<= 0)
+  double dwdr(double r) const
+  {
+    const double q = r * ih;
+    if (q < 1.0) return dnorm * (-3.0 * q + 2.25 * q * q);
+    if (q < 2.0) {
+      const double t = 2.0 - q;
+      return -dnorm * 0.75 * t * t;
+    }
+    return 0.0;
+  }
+};
+
+template <int DIM> struct WendlandC2 {
+  static constexpr const char *name = "wendland";
+  double ih = 0.0, norm = 0.0, dnorm = 0.0;
+  void set_h(double h)
+  {
+    ih = 1.0 / h;
+    const double a = DIM == 1 ? 0.625 : (DIM == 2 ? 7.0 / (4.0 * PI) : 21.0 / (16.0 * PI));
+    norm = a * ipow_h<DIM>(ih);
+    dnorm = norm * ih;
+  }
+  double w(double r) const
+  {
+    const double q = r * ih;
+    if (q >= 2.0) return 0.0;
+    const double t = 1.0 - 0.5 * q;
+    if constexpr (DIM == 1) return norm * t * t * t * (1.5 * q + 1.0);
+    else {
+      const double t2 = t * t;
+      return norm * t2 * t2 * (2.0 * q + 1.0);
+    }
+  }
+  double dwdr(double r) const
+  {
+    const double q = r * ih;
+    if (q >= 2.0) return 0.0;
+    const double t = 1.0 - 0.5 * q;
+    if constexpr (DIM == 1) return -dnorm * 3.0 * t * t * q;    // d/dq[t^3(1.5q+1)] = -3 q t^2
+    else return -dnorm * 5.0 * t * t * t * q;                   // d/dq[t^4(2q+1)] = -5 q t^3
+  }
+};
+
+enum class KernelKind { CUBIC = 0, WENDLAND = 1 };
+
+}    // namespace sphcast
+
+#endif

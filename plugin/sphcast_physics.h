@@ -1,0 +1,96 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   sphcast: the fluid model's pieces, header-only, no LAMMPS includes.
+   Equation numbers refer to Song et al., Foundry Technology 40(3):249 (2019), as restated
+   in shared/paper/model.md.
+------------------------------------------------------------------------- */
+
+#ifndef SPHCAST_PHYSICS_H
+#define SPHCAST_PHYSICS_H
+
+#include <cmath>
+
+namespace sphcast {
+
+/* Tait equation of state (eq. 3, Monaghan 1994):
+     P = B [ (rho/rho0)^gamma - 1 ] + pb,   B = rho0 c0^2 / gamma
+   pb is an optional uniform background pressure (0 for free-surface scenes). */
+struct TaitEOS {
+  double rho0 = 1.0, B = 1.0, gamma = 7.0, pb = 0.0;
+  double pressure(double rho) const
+  {
+    const double x = rho / rho0;
+    if (gamma == 7.0) {    // the paper's gamma: a few multiplications instead of pow()
+      const double x2 = x * x, x3 = x2 * x;
+      return B * (x3 * x3 * x - 1.0) + pb;
+    }
+    return B * (std::pow(x, gamma) - 1.0) + pb;
+  }
+  // inverse EOS (used for wall particles and for initial states)
+  double density(double p) const { return rho0 * std::pow((p - pb) / B + 1.0, 1.0 / gamma); }
+};
+
+/* Geometry of one pair, computed once: xij = xi - xj, r, and F = (1/r) dW/dr so that
+   grad_i W_ij = xij * F. */
+struct PairGeom {
+  double dx[3];
+  double r;
+  double F;    // (1/r) dW/dr
+};
+
+/* Laminar (Morris, Fox & Zhu 1997, J. Comput. Phys. 136:214) viscous term, eq. 2 second sum:
+     dv_i/dt += m_j (mu_i + mu_j)/(rho_i rho_j) v_ij (x_ij . grad_i W_ij)/(r_ij^2 + eta^2),
+   eta = 0.01 h. Returns the scalar factor multiplying v_ij (without m_j). */
+struct LaminarViscosity {
+  static constexpr bool enabled = true;
+  double eta2 = 0.0;
+  double factor(const PairGeom &g, double mui, double muj, double irhoi_irhoj) const
+  {
+    const double r2 = g.r * g.r;
+    return (mui + muj) * irhoi_irhoj * (r2 * g.F) / (r2 + eta2);
+  }
+};
+
+/* No physical viscosity: the term vanishes from the compiled loop. */
+struct NoViscosity {
+  static constexpr bool enabled = false;
+  double eta2 = 0.0;
+  double factor(const PairGeom &, double, double, double) const { return 0.0; }
+};
+
+/* Symmetric pressure term of eq. 2 (sign corrected, see model.md):
+     dv_i/dt += - m_j (P_i + P_j)/(rho_i rho_j) grad_i W_ij
+   Returns the scalar factor multiplying x_ij (without m_j). */
+inline double pressure_factor(const PairGeom &g, double Pi, double Pj, double irhoi_irhoj)
+{
+  return -(Pi + Pj) * irhoi_irhoj * g.F;
+}
+
+/* Continuity, eq. 1: d rho_i/dt += m_j v_ij . grad_i W_ij. Returns the value without m_j. */
+inline double continuity(const PairGeom &g, const double *vij)
+{
+  return (vij[0] * g.dx[0] + vij[1] * g.dx[1] + vij[2] * g.dx[2]) * g.F;
+}
+
+/* Particle shifting, the per-pair part (opt-in; computed in the same pair loop).
+   Fickian shifting (Lind, Xu, Stansby & Rogers 2012, J. Comput. Phys. 231:1499) with the
+   anti-clumping term of Skillen et al. (2013, Comput. Methods Appl. Mech. Eng. 265:163):
+     grad C_i = sum_j V_j [1 + R (W_ij / W(dx))^4] grad_i W_ij,   R = 0.2,
+   and the free-surface indicator div r_i = - sum_j V_j x_ij . grad_i W_ij (= DIM in bulk). */
+struct NoShift {
+  static constexpr bool enabled = false;
+  double weight(double) const { return 0.0; }
+};
+struct FickianShift {
+  static constexpr bool enabled = true;
+  double R = 0.2, iWdx = 1.0;    // 1 / W(particle spacing)
+  double weight(double w) const
+  {
+    double t = w * iWdx;
+    t *= t;
+    return 1.0 + R * t * t;
+  }
+};
+
+}    // namespace sphcast
+
+#endif

@@ -1,0 +1,45 @@
+/* ----------------------------------------------------------------------
+   sphcast: registers every sphcast style with LAMMPS (plugin load, or LAMMPS_PLUGIN_PATH)
+------------------------------------------------------------------------- */
+
+#include "sphcast_lammpsplugin.h"
+
+#include "lammps.h"
+
+#include "fix_sphcast_integrate.h"
+#include "pair_sphcast.h"
+
+using namespace LAMMPS_NS;
+
+static Pair *pair_sphcast_creator(LAMMPS *lmp)
+{
+  return new PairSPHCast(lmp);
+}
+
+static Fix *fix_sphcast_integrate_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSPHCastIntegrate(lmp, argc, argv);
+}
+
+extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  auto reg = (lammpsplugin_regfunc) regfunc;
+  // the plugin is built against this LAMMPS series' headers (CMake checks 2025.7.22)
+  const char *version = ((LAMMPS *) lmp)->version;
+  lammpsplugin_t plugin;
+
+  plugin.version = version;
+  plugin.style = "pair";
+  plugin.name = "sphcast";
+  plugin.info = "sphcast: weakly compressible SPH fluid (Tait EOS, laminar viscosity)";
+  plugin.author = "sphcast developers";
+  plugin.creator.v1 = (lammpsplugin_factory1 *) &pair_sphcast_creator;
+  plugin.handle = handle;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "fix";
+  plugin.name = "sphcast/integrate";
+  plugin.info = "sphcast: leap-frog integration with CFL-adaptive time step";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_integrate_creator;
+  (*reg)(&plugin, lmp);
+}
