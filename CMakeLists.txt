@@ -82,3 +82,8 @@ if(DEFINED SKBUILD_PLATLIB_DIR)
 else()
   install(TARGETS sphcastplugin sphcast_physics LIBRARY DESTINATION lib)
 endif()
+
+# The shipped decks travel with the Python package, so tools find them from any folder.
+if(DEFINED SKBUILD_PLATLIB_DIR)
+  install(DIRECTORY inputs/ DESTINATION sphcast/inputs)
+endif()

@@ -244,13 +244,9 @@ void *PairSPHCast::extract(const char *str, int &dim)
 void PairSPHCast::precompute()
 {
   const int nall = atom->nlocal + atom->nghost;
-  if ((int) P_.size() < nall) {
-    const size_t n = nall + nall / 8 + 16;
-    P_.resize(n);
-    irho_.resize(n);
-    m_.resize(n);
-    mu_.resize(n);
-  }
+  if ((int) part_.size() < nall) part_.resize(nall + nall / 8 + 16);
+  double **x = atom->x;
+  double **vest = atom->vest;
   const double *rho = atom->rho;
   const int *type = atom->type;
   const double *rmass = atom->rmass;
@@ -258,11 +254,18 @@ void PairSPHCast::precompute()
   const double gam = gamma;
   for (int i = 0; i < nall; i++) {
     const int t = type[i];
-    TaitEOS eos{rho0[t], B[t], gam, pb};
-    P_[i] = eos.pressure(rho[i]);
-    irho_[i] = 1.0 / rho[i];
-    m_[i] = rmass ? rmass[i] : mass[t];
-    mu_[i] = mu[t];
+    const TaitEOS eos{rho0[t], B[t], gam, pb};
+    Particle &p = part_[i];
+    p.x[0] = x[i][0];
+    p.x[1] = x[i][1];
+    p.x[2] = x[i][2];
+    p.v[0] = vest[i][0];
+    p.v[1] = vest[i][1];
+    p.v[2] = vest[i][2];
+    p.P = eos.pressure(rho[i]);
+    p.irho = 1.0 / rho[i];
+    p.m = rmass ? rmass[i] : mass[t];
+    p.mu = mu[t];
   }
 }
 
@@ -316,20 +319,14 @@ template <class Kernel, class Visc> void PairSPHCast::dispatch_shift()
 template <class Kernel, class Visc, class Shift, int EVFLAG, int NEWTON_PAIR>
 void PairSPHCast::eval()
 {
-  double **x = atom->x;
-  double **f = atom->f;
-  double **vest = atom->vest;
-  double *drho = atom->drho;
+  double *const f = &atom->f[0][0];    // contiguous nmax x 3
+  double *const drho = atom->drho;
   const int nlocal = atom->nlocal;
-  const double *P = P_.data();
-  const double *irho = irho_.data();
-  const double *m = m_.data();
-  const double *muv = mu_.data();
+  const Particle *part = part_.data();
 
   Kernel W;
   W.set_h(h_global);
   Visc visc;
-  visc.eta2 = 0.0001 * h_global * h_global;    // (0.01 h)^2 regulariser
   const double cut2 = 4.0 * h_global * h_global;
   Shift shift;
   double **gc = gradc;
@@ -355,9 +352,10 @@ void PairSPHCast::eval()
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const double vxi = vest[i][0], vyi = vest[i][1], vzi = vest[i][2];
-    const double Pi = P[i], irhoi = irho[i], mi = m[i], mui = muv[i];
+    const Particle &pi = part[i];
+    const double xi = pi.x[0], yi = pi.x[1], zi = pi.x[2];
+    const double vxi = pi.v[0], vyi = pi.v[1], vzi = pi.v[2];
+    const double Pi = pi.P, irhoi = pi.irho, mi = pi.m, mui = pi.mu;
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, drhoi = 0.0;
     double gci[4] = {0.0, 0.0, 0.0, 0.0};
     const int *jlist = firstneigh[i];
@@ -365,22 +363,23 @@ void PairSPHCast::eval()
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
+      const Particle &pj = part[j];
       PairGeom g;
-      g.dx[0] = xi - x[j][0];
-      g.dx[1] = yi - x[j][1];
-      g.dx[2] = zi - x[j][2];
+      g.dx[0] = xi - pj.x[0];
+      g.dx[1] = yi - pj.x[1];
+      g.dx[2] = zi - pj.x[2];
       const double rsq = g.dx[0] * g.dx[0] + g.dx[1] * g.dx[1] + g.dx[2] * g.dx[2];
       if (rsq >= cut2 || rsq == 0.0) continue;
       g.r = std::sqrt(rsq);
-      g.F = W.dwdr(g.r) / g.r;
+      g.F = W.F(g.r);
 
-      const double vij[3] = {vxi - vest[j][0], vyi - vest[j][1], vzi - vest[j][2]};
-      const double irr = irhoi * irho[j];
-      const double mimj = mi * m[j];
+      const double vij[3] = {vxi - pj.v[0], vyi - pj.v[1], vzi - pj.v[2]};
+      const double irr = irhoi * pj.irho;
+      const double mimj = mi * pj.m;
 
-      const double fp = mimj * pressure_factor(g, Pi, P[j], irr);    // along x_ij
-      double fv = 0.0;                                                // along v_ij
-      if constexpr (Visc::enabled) fv = mimj * visc.factor(g, mui, muv[j], irr);
+      const double fp = mimj * pressure_factor(g, Pi, pj.P, irr);    // along x_ij
+      double fv = 0.0;                                                 // along v_ij
+      if constexpr (Visc::enabled) fv = mimj * visc.factor(g, mui, pj.mu, irr);
       const double fx = fp * g.dx[0] + fv * vij[0];
       const double fy = fp * g.dx[1] + fv * vij[1];
       const double fz = fp * g.dx[2] + fv * vij[2];
@@ -389,11 +388,11 @@ void PairSPHCast::eval()
       fxi += fx;
       fyi += fy;
       fzi += fz;
-      drhoi += m[j] * cont;
+      drhoi += pj.m * cont;
       if constexpr (Shift::enabled) {    // grad C and div r, volumes V = m / rho
         const double gw = shift.weight(W.w(g.r)) * g.F;
         const double divr = -rsq * g.F;
-        const double vj = m[j] * irho[j], vi = mi * irhoi;
+        const double vj = pj.m * pj.irho, vi = mi * irhoi;
         gci[0] += vj * gw * g.dx[0];
         gci[1] += vj * gw * g.dx[1];
         gci[2] += vj * gw * g.dx[2];
@@ -406,17 +405,17 @@ void PairSPHCast::eval()
         }
       }
       if (NEWTON_PAIR || j < nlocal) {
-        f[j][0] -= fx;
-        f[j][1] -= fy;
-        f[j][2] -= fz;
+        f[3 * j] -= fx;
+        f[3 * j + 1] -= fy;
+        f[3 * j + 2] -= fz;
         drho[j] += mi * cont;
       }
       if (EVFLAG) ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, g.dx[0], g.dx[1],
                                g.dx[2]);
     }
-    f[i][0] += fxi;
-    f[i][1] += fyi;
-    f[i][2] += fzi;
+    f[3 * i] += fxi;
+    f[3 * i + 1] += fyi;
+    f[3 * i + 2] += fzi;
     drho[i] += drhoi;
     if constexpr (Shift::enabled) {
       gc[i][0] += gci[0];
@@ -434,7 +433,7 @@ void PairSPHCast::eval()
 double PairSPHCast::memory_usage()
 {
   double bytes = Pair::memory_usage();
-  bytes += 4.0 * sizeof(double) * P_.capacity();
+  bytes += (double) sizeof(Particle) * part_.capacity();
   bytes += 4.0 * sizeof(double) * nmax_gradc;
   return bytes;
 }

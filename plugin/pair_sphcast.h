@@ -43,8 +43,13 @@ class PairSPHCast : public Pair {
   int kernel_kind, visc_kind;
   double **hpair;    // h per type pair as given by pair_coeff (checked to be one value)
 
-  // per-particle quantities, once per step (owned + ghost)
-  std::vector<double> P_, irho_, m_, mu_;
+  // per-particle quantities packed once per step (owned + ghost), one cache line and a
+  // quarter per neighbour instead of six scattered arrays
+  struct Particle {
+    double x[3], v[3];
+    double P, irho, m, mu;
+  };
+  std::vector<Particle> part_;
 
   void allocate();
   void precompute();

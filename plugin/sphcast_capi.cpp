@@ -13,21 +13,21 @@ template <template <int> class K> static double kval(int dim, int deriv, double 
   if (dim == 1) {
     K<1> k;
     k.set_h(h);
-    return deriv ? k.dwdr(r) : k.w(r);
+    return deriv == 2 ? k.F(r) : (deriv ? k.dwdr(r) : k.w(r));
   }
   if (dim == 2) {
     K<2> k;
     k.set_h(h);
-    return deriv ? k.dwdr(r) : k.w(r);
+    return deriv == 2 ? k.F(r) : (deriv ? k.dwdr(r) : k.w(r));
   }
   K<3> k;
   k.set_h(h);
-  return deriv ? k.dwdr(r) : k.w(r);
+  return deriv == 2 ? k.F(r) : (deriv ? k.dwdr(r) : k.w(r));
 }
 
 extern "C" {
 
-// kind: 0 cubic, 1 wendland; deriv: 0 W, 1 dW/dr
+// kind: 0 cubic, 1 wendland; deriv: 0 W, 1 dW/dr, 2 (1/r) dW/dr as the pair loop uses it
 double sphcast_kernel(int kind, int dim, int deriv, double r, double h)
 {
   return kind == 1 ? kval<WendlandC2>(dim, deriv, r, h) : kval<CubicSpline>(dim, deriv, r, h);

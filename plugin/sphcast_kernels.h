@@ -58,6 +58,14 @@ template <int DIM> struct CubicSpline {
     }
     return 0.0;
   }
+  // (1/r) dW/dr, for r > 0 inside the support (the pair loop's F)
+  double F(double r) const
+  {
+    const double q = r * ih;
+    if (q < 1.0) return dnorm * ih * (-3.0 + 2.25 * q);
+    const double t = 2.0 - q;
+    return -dnorm * 0.75 * t * t / r;
+  }
 };
 
 template <int DIM> struct WendlandC2 {
@@ -88,6 +96,13 @@ template <int DIM> struct WendlandC2 {
     const double t = 1.0 - 0.5 * q;
     if constexpr (DIM == 1) return -dnorm * 3.0 * t * t * q;    // d/dq[t^3(1.5q+1)] = -3 q t^2
     else return -dnorm * 5.0 * t * t * t * q;                   // d/dq[t^4(2q+1)] = -5 q t^3
+  }
+  // (1/r) dW/dr without a division, for r inside the support
+  double F(double r) const
+  {
+    const double t = 1.0 - 0.5 * r * ih;
+    if constexpr (DIM == 1) return -dnorm * ih * 3.0 * t * t;
+    else return -dnorm * ih * 5.0 * t * t * t;
   }
 };
 

@@ -38,22 +38,23 @@ struct PairGeom {
 };
 
 /* Laminar (Morris, Fox & Zhu 1997, J. Comput. Phys. 136:214) viscous term, eq. 2 second sum:
-     dv_i/dt += m_j (mu_i + mu_j)/(rho_i rho_j) v_ij (x_ij . grad_i W_ij)/(r_ij^2 + eta^2),
-   eta = 0.01 h. Returns the scalar factor multiplying v_ij (without m_j). */
+     dv_i/dt += m_j (mu_i + mu_j)/(rho_i rho_j) v_ij (1/r_ij) dW_ij/dr
+   The textbook form x_ij . grad_i W_ij / (r_ij^2 + eta^2) needs the regulariser eta because
+   it divides by r^2; here F = (1/r) dW/dr is evaluated in closed form, finite at r = 0 for
+   both kernels, so no regulariser (and no division) is needed. The two differ by the factor
+   r^2/(r^2 + (0.01 h)^2), i.e. by less than 1e-3 for r > 0.3 h.
+   Returns the scalar factor multiplying v_ij (without m_j). */
 struct LaminarViscosity {
   static constexpr bool enabled = true;
-  double eta2 = 0.0;
   double factor(const PairGeom &g, double mui, double muj, double irhoi_irhoj) const
   {
-    const double r2 = g.r * g.r;
-    return (mui + muj) * irhoi_irhoj * (r2 * g.F) / (r2 + eta2);
+    return (mui + muj) * irhoi_irhoj * g.F;
   }
 };
 
 /* No physical viscosity: the term vanishes from the compiled loop. */
 struct NoViscosity {
   static constexpr bool enabled = false;
-  double eta2 = 0.0;
   double factor(const PairGeom &, double, double, double) const { return 0.0; }
 };
 
