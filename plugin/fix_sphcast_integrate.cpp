@@ -13,6 +13,8 @@
 
 #include "fix_sphcast_integrate.h"
 
+#include "sphcast_parse.h"
+
 #include "atom.h"
 #include "comm.h"
 #include "domain.h"
@@ -54,10 +56,13 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   int iarg = 3;
   while (iarg < narg) {
     const std::string key = arg[iarg];
+    if (key != "dt/cfl" && key != "dt/force" && key != "dt/visc" && key != "dt/max" &&
+        key != "dt/min" && key != "shift")
+      error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
-    double x = utils::numeric(FLERR, val, false, lmp);
+    const double x = sphcast::parse_number(error, "Fix sphcast/integrate", key, val);
     if (key == "dt/cfl") {
       adaptive = 1;
       c_cfl = x;

@@ -11,6 +11,7 @@
 #include "pair_sphcast.h"
 
 #include "sphcast_kernels.h"
+#include "sphcast_parse.h"
 #include "sphcast_physics.h"
 
 #include "atom.h"
@@ -97,6 +98,8 @@ void PairSPHCast::settings(int narg, char **arg)
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
+    if (key != "kernel" && key != "viscosity" && key != "gamma" && key != "pb")
+      error->all(FLERR, "Pair style sphcast: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Pair style sphcast: keyword {} needs a value", key);
     const std::string val = arg[iarg + 1];
@@ -110,10 +113,10 @@ void PairSPHCast::settings(int narg, char **arg)
       else if (val == "none") visc_kind = VISC_NONE;
       else error->all(FLERR, "Pair style sphcast: unknown viscosity {} (laminar or none)", val);
     } else if (key == "gamma") {
-      gamma = utils::numeric(FLERR, val, false, lmp);
+      gamma = parse_number(error, "Pair style sphcast", key, val.c_str());
       if (!(gamma >= 1.0)) error->all(FLERR, "Pair style sphcast: gamma {} must be >= 1", val);
     } else if (key == "pb") {
-      pb = utils::numeric(FLERR, val, false, lmp);
+      pb = parse_number(error, "Pair style sphcast", key, val.c_str());
       if (!(pb >= 0.0)) error->all(FLERR, "Pair style sphcast: pb {} must be >= 0", val);
     } else {
       error->all(FLERR, "Pair style sphcast: unknown keyword {}", key);
@@ -136,13 +139,14 @@ void PairSPHCast::coeff(int narg, char **arg)
   if (!allocated) allocate();
 
   int ilo, ihi, jlo, jhi;
-  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
-  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+  const std::string cmd = "Pair_coeff sphcast";
+  parse_types(error, cmd, arg[0], atom->ntypes, ilo, ihi);
+  parse_types(error, cmd, arg[1], atom->ntypes, jlo, jhi);
 
-  const double rho0_one = utils::numeric(FLERR, arg[2], false, lmp);
-  const double c0_one = utils::numeric(FLERR, arg[3], false, lmp);
-  const double mu_one = utils::numeric(FLERR, arg[4], false, lmp);
-  const double h_one = utils::numeric(FLERR, arg[5], false, lmp);
+  const double rho0_one = parse_number(error, cmd, "rho0", arg[2]);
+  const double c0_one = parse_number(error, cmd, "c0", arg[3]);
+  const double mu_one = parse_number(error, cmd, "mu", arg[4]);
+  const double h_one = parse_number(error, cmd, "h", arg[5]);
   if (!(rho0_one > 0.0)) error->all(FLERR, "Pair_coeff sphcast: rho0 {} must be > 0", arg[2]);
   if (!(c0_one > 0.0)) error->all(FLERR, "Pair_coeff sphcast: c0 {} must be > 0", arg[3]);
   if (!(mu_one >= 0.0)) error->all(FLERR, "Pair_coeff sphcast: mu {} must be >= 0", arg[4]);

@@ -1,0 +1,118 @@
+"""Every argument error of pair sphcast and fix sphcast/integrate is a LAMMPS ERROR that names
+the command and the offending word (one test per message)."""
+
+import pytest
+
+from conftest import expect_error
+
+BOX = [
+    "units si", "dimension 2", "atom_style sph", "boundary p p p",
+    "region box block 0 0.01 0 0.01 -0.0005 0.0005", "create_box 2 box",
+    "lattice sq 0.001 origin 0.5 0.5 0", "create_atoms 1 box", "mass * 1.0e-3",
+    "set group all sph/rho 1000.0",
+]
+PAIR = BOX + ["pair_style sphcast kernel wendland", "pair_coeff * * 1000 10 1e-3 0.0012"]
+
+PAIR_STYLE_CASES = [
+    ("pair_style sphcast", ["pair_style sphcast", "missing"]),
+    ("pair_style sphcast kernel", ["pair_style sphcast", "missing"]),
+    ("pair_style sphcast kernel quintic", ["Pair style sphcast", "quintic"]),
+    ("pair_style sphcast kernel cubic viscosity artificial", ["Pair style sphcast", "artificial"]),
+    ("pair_style sphcast kernel cubic gamma 0.5", ["Pair style sphcast", "gamma", "0.5"]),
+    ("pair_style sphcast kernel cubic gamma seven", ["Pair style sphcast", "gamma", "seven"]),
+    ("pair_style sphcast kernel cubic pb -1", ["Pair style sphcast", "pb", "-1"]),
+    ("pair_style sphcast kernel cubic pb x1", ["Pair style sphcast", "pb", "x1"]),
+    ("pair_style sphcast kernel cubic shifting 1", ["Pair style sphcast", "unknown keyword", "shifting"]),
+    ("pair_style sphcast kernel cubic pb", ["Pair style sphcast", "pb", "needs a value"]),
+    ("pair_style sphcast viscosity none gamma 7", ["Pair style sphcast", "kernel", "required"]),
+]
+
+
+@pytest.mark.parametrize("cmd,words", PAIR_STYLE_CASES, ids=[c[0] for c in PAIR_STYLE_CASES])
+def test_pair_style_errors(cmd, words):
+    expect_error(BOX + [cmd], words)
+
+
+PAIR_COEFF_CASES = [
+    ("pair_coeff 1 1 1000 10 1e-3", ["pair_coeff (sphcast)", "missing"]),
+    ("pair_coeff 1 1 1000 10 1e-3 0.0012 0.5", ["Pair_coeff sphcast", "extra", "0.5"]),
+    ("pair_coeff 1 3 1000 10 1e-3 0.0012", ["Pair_coeff sphcast", "type 3"]),
+    ("pair_coeff x 1 1000 10 1e-3 0.0012", ["Pair_coeff sphcast", "type x"]),
+    ("pair_coeff 1 1 0 10 1e-3 0.0012", ["Pair_coeff sphcast", "rho0", " 0 "]),
+    ("pair_coeff 1 1 water 10 1e-3 0.0012", ["Pair_coeff sphcast", "rho0", "water"]),
+    ("pair_coeff 1 1 1000 -10 1e-3 0.0012", ["Pair_coeff sphcast", "c0", "-10"]),
+    ("pair_coeff 1 1 1000 10 -1e-3 0.0012", ["Pair_coeff sphcast", "mu", "-1e-3"]),
+    ("pair_coeff 1 1 1000 10 1e-3 0", ["Pair_coeff sphcast", "h", " 0 "]),
+    ("pair_coeff 1 1 1000 10 1e-3 1.2mm", ["Pair_coeff sphcast", "h", "1.2mm"]),
+]
+
+
+@pytest.mark.parametrize("cmd,words", PAIR_COEFF_CASES, ids=[c[0] for c in PAIR_COEFF_CASES])
+def test_pair_coeff_errors(cmd, words):
+    expect_error(BOX + ["pair_style sphcast kernel cubic", cmd], words)
+
+
+def test_pair_h_must_be_shared():
+    expect_error(BOX + ["pair_style sphcast kernel cubic", "pair_coeff 1 1 1000 10 1e-3 0.0012",
+                        "pair_coeff 2 2 1000 10 1e-3 0.0015", "pair_coeff 1 2 1000 10 1e-3 0.0012",
+                        "fix int all sphcast/integrate", "run 0"],
+                 ["Pair style sphcast", "one h", "0.0015"])
+
+
+def test_pair_unset_cross_pair_with_different_h():
+    expect_error(BOX + ["pair_style sphcast kernel cubic", "pair_coeff 1 1 1000 10 1e-3 0.0012",
+                        "pair_coeff 2 2 1000 10 1e-3 0.0015", "run 0"],
+                 ["Pair style sphcast", "h"])
+
+
+def test_pair_missing_type_coeffs():
+    """LAMMPS' own check lists the unset type pairs."""
+    expect_error(BOX + ["pair_style sphcast kernel cubic", "pair_coeff 1 1 1000 10 1e-3 0.0012",
+                        "run 0"], ["pair coeffs are not set", "2      2: is not set"])
+
+
+def test_pair_needs_atom_style_sph():
+    expect_error(["units si", "atom_style atomic", "region box block 0 1 0 1 0 1",
+                  "create_box 1 box", "mass 1 1", "pair_style sphcast kernel cubic",
+                  "pair_coeff * * 1000 10 1e-3 0.1", "run 0"],
+                 ["Pair style sphcast", "atom_style sph"])
+
+
+FIX_CASES = [
+    ("fix int all sphcast/integrate dt/cfl", ["Fix sphcast/integrate", "dt/cfl", "needs a value"]),
+    ("fix int all sphcast/integrate dt/cfl 2", ["Fix sphcast/integrate", "dt/cfl", "2"]),
+    ("fix int all sphcast/integrate dt/cfl fast", ["Fix sphcast/integrate", "dt/cfl", "fast"]),
+    ("fix int all sphcast/integrate dt/cfl 0.2 dt/force 0", ["Fix sphcast/integrate", "dt/force", "0"]),
+    ("fix int all sphcast/integrate dt/cfl 0.2 dt/visc 1.5", ["Fix sphcast/integrate", "dt/visc", "1.5"]),
+    ("fix int all sphcast/integrate dt/cfl 0.2 dt/max -1", ["Fix sphcast/integrate", "dt/max", "-1"]),
+    ("fix int all sphcast/integrate dt/cfl 0.2 dt/min -1", ["Fix sphcast/integrate", "dt/min", "-1"]),
+    ("fix int all sphcast/integrate dt/cfl 0.2 dt/min 1e-3 dt/max 1e-4",
+     ["Fix sphcast/integrate", "dt/min", "dt/max"]),
+    ("fix int all sphcast/integrate dt/max 1e-4", ["Fix sphcast/integrate", "dt/max", "dt/cfl"]),
+    ("fix int all sphcast/integrate shift 0", ["Fix sphcast/integrate", "shift", "0"]),
+    ("fix int all sphcast/integrate xsph 0.5", ["Fix sphcast/integrate", "unknown keyword", "xsph"]),
+]
+
+
+@pytest.mark.parametrize("cmd,words", FIX_CASES, ids=[c[0] for c in FIX_CASES])
+def test_fix_errors(cmd, words):
+    expect_error(PAIR + [cmd], words)
+
+
+def test_fix_needs_pair_sphcast():
+    expect_error(BOX + ["pair_style zero 0.002", "pair_coeff * *", "fix int all sphcast/integrate",
+                        "run 0"], ["Fix sphcast/integrate", "pair_style sphcast"])
+
+
+def test_fix_needs_atom_style_sph():
+    expect_error(["units si", "atom_style atomic", "region box block 0 1 0 1 0 1",
+                  "create_box 1 box", "fix int all sphcast/integrate"],
+                 ["Fix sphcast/integrate", "atom_style sph"])
+
+
+def test_dt_min_stops_the_run_naming_particle_and_limit():
+    """A step below dt/min stops the run; the message names the particle and the limit."""
+    msg = expect_error(PAIR + ["velocity all set 0 0 0", "set atom 17 vx 500.0",
+                               "fix int all sphcast/integrate dt/cfl 0.25 dt/min 1e-6", "run 5"],
+                       ["Fix sphcast/integrate", "dt/min", "particle 17", "CFL"])
+    assert "below" in msg
