@@ -93,8 +93,12 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   }
   if (dt_min >= dt_max)
     error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be below dt/max {}", dt_min, dt_max);
-  if (!adaptive && (dt_min > 0.0 || dt_max < std::numeric_limits<double>::max()))
-    error->all(FLERR, "Fix sphcast/integrate: dt/min and dt/max need dt/cfl");
+  if (!adaptive) {
+    for (int k = 3; k < narg; k += 2)
+      if (strcmp(arg[k], "dt/min") == 0 || strcmp(arg[k], "dt/max") == 0 ||
+          strcmp(arg[k], "dt/force") == 0 || strcmp(arg[k], "dt/visc") == 0)
+        error->all(FLERR, "Fix sphcast/integrate: {} needs dt/cfl", arg[k]);
+  }
 
   if (!atom->rho_flag || !atom->vest_flag)
     error->all(FLERR, "Fix sphcast/integrate requires atom_style sph (rho, drho, vest)");
@@ -343,6 +347,7 @@ double FixSPHCastIntegrate::adaptive_dt()
                "{} set it by the {}",
                out.value, dt_min, update->ntimestep, (tagint) info[0], LIMIT_NAME[(int) info[1]]);
   }
+  if (out.value == std::numeric_limits<double>::max()) return update->dt;    // empty group
   return std::min(out.value, dt_max);
 }
 
@@ -350,6 +355,7 @@ double FixSPHCastIntegrate::adaptive_dt()
 
 void FixSPHCastIntegrate::end_of_step()
 {
+  vec_step = -1;    // the thermo vector is recomputed after this step's changes
   const double dt = adaptive_dt();
   if (dt == update->dt) return;
   update->update_time();    // keep update->atime right across the change

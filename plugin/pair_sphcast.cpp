@@ -5,7 +5,7 @@
    continuity (eq. 1) into drho, the symmetric pressure term and the laminar (Morris)
    viscous term of the momentum equation (eq. 2), Tait EOS (eq. 3).
    The hot loop is one template instance chosen once per compute() by
-   (dimension, kernel, viscosity, evflag, newton_pair).
+   (dimension, kernel, viscosity, shifting, evflag, newton_pair).
 ------------------------------------------------------------------------- */
 
 #include "pair_sphcast.h"
@@ -94,6 +94,11 @@ void PairSPHCast::allocate()
 void PairSPHCast::settings(int narg, char **arg)
 {
   if (narg < 2) utils::missing_cmd_args(FLERR, "pair_style sphcast", error);
+  // a repeated pair_style command starts again from the defaults
+  kernel_kind = KERNEL_CUBIC;
+  visc_kind = VISC_LAMINAR;
+  gamma = 7.0;
+  pb = 0.0;
   bool have_kernel = false;
   int iarg = 0;
   while (iarg < narg) {
@@ -258,6 +263,11 @@ void PairSPHCast::precompute()
   const double gam = gamma;
   for (int i = 0; i < nall; i++) {
     const int t = type[i];
+    if (!(rho[i] > 0.0))
+      error->one(FLERR,
+                 "Pair style sphcast: atom {} has density {}; set rho0 with 'set group ... "
+                 "sph/rho'",
+                 atom->tag[i], rho[i]);
     const TaitEOS eos{rho0[t], B[t], gam, pb};
     Particle &p = part_[i];
     p.x[0] = x[i][0];

@@ -89,6 +89,7 @@ FIX_CASES = [
     ("fix int all sphcast/integrate dt/cfl 0.2 dt/min 1e-3 dt/max 1e-4",
      ["Fix sphcast/integrate", "dt/min", "dt/max"]),
     ("fix int all sphcast/integrate dt/max 1e-4", ["Fix sphcast/integrate", "dt/max", "dt/cfl"]),
+    ("fix int all sphcast/integrate dt/force 0.2", ["Fix sphcast/integrate", "dt/force", "dt/cfl"]),
     ("fix int all sphcast/integrate shift 0", ["Fix sphcast/integrate", "shift", "0"]),
     ("fix int all sphcast/integrate xsph 0.5", ["Fix sphcast/integrate", "unknown keyword", "xsph"]),
 ]
@@ -116,3 +117,30 @@ def test_dt_min_stops_the_run_naming_particle_and_limit():
                                "fix int all sphcast/integrate dt/cfl 0.25 dt/min 1e-6", "run 5"],
                        ["Fix sphcast/integrate", "dt/min", "particle 17", "CFL"])
     assert "below" in msg
+
+
+def test_zero_density_is_an_error_not_nan():
+    expect_error(BOX[:-1] + ["pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 1e-3 0.0012",
+                             "fix int all sphcast/integrate", "run 0"],
+                 ["Pair style sphcast", "density 0", "sph/rho"])
+
+
+def test_repeated_pair_style_resets_defaults():
+    """A second pair_style line does not inherit keywords of the first (same forces as fresh)."""
+    import numpy as np
+    from conftest import gather, lmp
+
+    def forces(first):
+        l = lmp()
+        for c in BOX + ["displace_atoms all random 0.0002 0.0002 0 77 units box"] + first + [
+                "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 1e-3 0.0012",
+                "set group all sph/rho 1003.0", "run 0"]:
+            l.command(c)
+        f = gather(l, "f", 3)
+        l.close()
+        return f
+
+    fresh = forces([])
+    again = forces(["pair_style sphcast kernel wendland pb 500 gamma 3 viscosity none"])
+    assert np.abs(fresh).max() > 0
+    assert np.array_equal(fresh, again)
