@@ -38,7 +38,8 @@ using namespace sphcast;
 PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     Pair(lmp), rho0(nullptr), c0(nullptr), mu(nullptr), B(nullptr), gamma(7.0), pb(0.0),
     h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), kernel_kind(KERNEL_CUBIC),
-    visc_kind(VISC_LAMINAR), hpair(nullptr), nmax_gradc(0)
+    visc_kind(VISC_LAMINAR), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
+    wall_model(0), wall_noslip(0), wall_approach(0), wallbit(0)
 {
   restartinfo = 0;
   single_enable = 0;
@@ -208,6 +209,17 @@ void PairSPHCast::init_style()
   }
   comm_reverse = shift_on ? 4 : 0;
 
+  // walls: fix sphcast/wall supplies P_b (as rho_b), normals and the no-slip velocity
+  wallfix = nullptr;
+  for (auto &ifix : modify->get_fix_by_style("^sphcast/wall")) {
+    int dim;
+    wallfix = ifix;
+    wall_model = *(int *) ifix->extract("wall/model", dim);
+    wall_noslip = *(int *) ifix->extract("wall/noslip", dim);
+    wall_approach = *(int *) ifix->extract("wall/approach", dim);
+    wallbit = ifix->groupbit;
+  }
+
   neighbor->add_request(this);
 }
 
@@ -241,6 +253,7 @@ void *PairSPHCast::extract(const char *str, int &dim)
   if (strcmp(str, "h") == 0) return (void *) &h_global;
   if (strcmp(str, "gamma") == 0) return (void *) &gamma;
   if (strcmp(str, "pb") == 0) return (void *) &pb;
+  if (strcmp(str, "kernel") == 0) return (void *) &kernel_kind;
   dim = 2;
   if (strcmp(str, "shift/gradc") == 0) return (void *) gradc;
   return nullptr;
@@ -261,6 +274,8 @@ void PairSPHCast::precompute()
   const double *rmass = atom->rmass;
   const double *mass = atom->mass;
   const double gam = gamma;
+  const int *mask = atom->mask;
+  const int wbit = wallfix ? wallbit : 0;
   for (int i = 0; i < nall; i++) {
     const int t = type[i];
     if (!(rho[i] > 0.0))
@@ -280,6 +295,7 @@ void PairSPHCast::precompute()
     p.irho = 1.0 / rho[i];
     p.m = rmass ? rmass[i] : mass[t];
     p.mu = mu[t];
+    p.kind = (mask[i] & wbit) ? 1 : 0;
   }
 }
 
@@ -307,31 +323,64 @@ template <class Kernel> void PairSPHCast::dispatch_visc()
 
 template <class Kernel, class Visc> void PairSPHCast::dispatch_shift()
 {
-  const int nt = force->newton_pair ? 1 : 0;
-  const int ev = evflag ? 1 : 0;
-#define SPHCAST_EVAL(SHIFT)                     \
-  if (ev) {                                     \
-    if (nt) eval<Kernel, Visc, SHIFT, 1, 1>();  \
-    else eval<Kernel, Visc, SHIFT, 1, 0>();     \
-  } else {                                      \
-    if (nt) eval<Kernel, Visc, SHIFT, 0, 1>();  \
-    else eval<Kernel, Visc, SHIFT, 0, 0>();     \
-  }
   if (shift_on) {
-    SPHCAST_EVAL(FickianShift)
+    dispatch_wall<Kernel, Visc, FickianShift>();
     if (force->newton_pair) comm->reverse_comm(this);
-  } else {
-    SPHCAST_EVAL(NoShift)
+  } else
+    dispatch_wall<Kernel, Visc, NoShift>();
+}
+
+template <class Kernel, class Visc, class Shift> void PairSPHCast::dispatch_wall()
+{
+  if (!wallfix) {
+    dispatch_ev<Kernel, Visc, Shift>(NoWall());
+    return;
   }
-#undef SPHCAST_EVAL
+  int dim;
+  auto normal = (const double *const *) wallfix->extract("wall/normal", dim);
+  auto vtilde = (const double *const *) wallfix->extract("wall/vtilde", dim);
+  if (wall_model == 0 && wall_approach) {
+    PaperWallT<true> w;
+    w.normal = normal;
+    w.vtilde = vtilde;
+    dispatch_ev<Kernel, Visc, Shift>(w);
+  } else if (wall_model == 0) {
+    PaperWallT<false> w;
+    w.normal = normal;
+    w.vtilde = vtilde;
+    dispatch_ev<Kernel, Visc, Shift>(w);
+  } else if (wall_noslip) {
+    AdamiWall<true> w;
+    w.normal = normal;
+    w.vtilde = vtilde;
+    dispatch_ev<Kernel, Visc, Shift>(w);
+  } else {
+    AdamiWall<false> w;
+    w.normal = normal;
+    w.vtilde = vtilde;
+    dispatch_ev<Kernel, Visc, Shift>(w);
+  }
+}
+
+template <class Kernel, class Visc, class Shift, class Wall>
+void PairSPHCast::dispatch_ev(const Wall &wall)
+{
+  const int nt = force->newton_pair ? 1 : 0;
+  if (evflag) {
+    if (nt) eval<Kernel, Visc, Shift, Wall, 1, 1>(wall);
+    else eval<Kernel, Visc, Shift, Wall, 1, 0>(wall);
+  } else {
+    if (nt) eval<Kernel, Visc, Shift, Wall, 0, 1>(wall);
+    else eval<Kernel, Visc, Shift, Wall, 0, 0>(wall);
+  }
 }
 
 /* ----------------------------------------------------------------------
    the hot loop: one line per term
 ------------------------------------------------------------------------- */
 
-template <class Kernel, class Visc, class Shift, int EVFLAG, int NEWTON_PAIR>
-void PairSPHCast::eval()
+template <class Kernel, class Visc, class Shift, class Wall, int EVFLAG, int NEWTON_PAIR>
+void PairSPHCast::eval(const Wall &wall)
 {
   double *const f = &atom->f[0][0];    // contiguous nmax x 3
   double *const drho = atom->drho;
@@ -390,6 +439,35 @@ void PairSPHCast::eval()
       const double vij[3] = {vxi - pj.v[0], vyi - pj.v[1], vzi - pj.v[2]};
       const double irr = irhoi * pj.irho;
       const double mimj = mi * pj.m;
+
+      if constexpr (Wall::enabled) {
+        if (pi.kind | pj.kind) {    // fluid-wall pair (wall-wall pairs are excluded)
+          const bool iwall = pi.kind;
+          const Particle &pf = iwall ? pj : pi;
+          const Particle &pw = iwall ? pi : pj;
+          const double s = iwall ? -1.0 : 1.0;    // x_f - x_b = s (x_i - x_j)
+          const double d[3] = {s * g.dx[0], s * g.dx[1], s * g.dx[2]};
+          const double vfb[3] = {s * vij[0], s * vij[1], s * vij[2]};
+          const WallTerms t = wall.terms(visc, d, g.F, vfb, pf.m, pw.m, pf.P, pw.P, pf.mu,
+                                         pw.mu, irr, iwall ? i : j, pf.v);
+          // force on i: +t.f if i is the fluid, -t.f if i is the wall
+          const double fx = s * t.f[0], fy = s * t.f[1], fz = s * t.f[2];
+          fxi += fx;
+          fyi += fy;
+          fzi += fz;
+          if (!iwall) drhoi += t.drho;
+          if (NEWTON_PAIR || j < nlocal) {
+            f[3 * j] -= fx;
+            f[3 * j + 1] -= fy;
+            f[3 * j + 2] -= fz;
+            if (iwall) drho[j] += t.drho;
+          }
+          if (EVFLAG)
+            ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, g.dx[0], g.dx[1],
+                         g.dx[2]);
+          continue;
+        }
+      }
 
       const double fp = mimj * pressure_factor(g, Pi, pj.P, irr);    // along x_ij
       double fv = 0.0;                                                 // along v_ij

@@ -48,16 +48,25 @@ class PairSPHCast : public Pair {
   struct Particle {
     double x[3], v[3];
     double P, irho, m, mu;
+    int kind;    // 1 for a wall particle of fix sphcast/wall, else 0
   };
   std::vector<Particle> part_;
 
   void allocate();
   void precompute();
   int nmax_gradc;
-  template <class Kernel, class Visc, class Shift, int EVFLAG, int NEWTON_PAIR> void eval();
+
+  // dummy-particle walls, supplied by fix sphcast/wall
+  class Fix *wallfix;
+  int wall_model, wall_noslip, wall_approach, wallbit;
+
+  template <class Kernel, class Visc, class Shift, class Wall, int EVFLAG, int NEWTON_PAIR>
+  void eval(const Wall &);
   template <int DIM> void dispatch_kernel();
   template <class Kernel> void dispatch_visc();
   template <class Kernel, class Visc> void dispatch_shift();
+  template <class Kernel, class Visc, class Shift> void dispatch_wall();
+  template <class Kernel, class Visc, class Shift, class Wall> void dispatch_ev(const Wall &);
 };
 
 }    // namespace LAMMPS_NS

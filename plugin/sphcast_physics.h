@@ -92,6 +92,83 @@ struct FickianShift {
   }
 };
 
+/* Fluid-wall pair terms (dummy-particle wall; the wall's P_b comes from fix sphcast/wall).
+   Each returns the force on the fluid particle f (the wall gets the opposite) and the
+   contribution to d rho_f/dt. Arguments: d = x_f - x_b, F = (1/r) dW/dr, v_fb = v_f - v_b,
+   mf, mb masses, Pf, Pb pressures, irr = 1/(rho_f rho_b), n = unit normal of b into the fluid.
+   The viscous pieces use the viscosity policy's factor. */
+struct WallTerms {
+  double f[3];
+  double drho;
+};
+
+struct NoWall {
+  static constexpr bool enabled = false;
+};
+
+/* The paper's wall (Song et al. 2019, eqs. 6-7): momentum only along n and only while
+   repulsive (P_f + P_b > 0), a free-slip wall. Continuity (eq. 6, whose printed condition is
+   garbled): with APPROACH the literal one-sided reading of model.md, m_b v_fb . grad W only
+   while v_fb . n < 0; otherwise (default) the normal reading m_b (v_fb . n)(n . grad W):
+   sliding along the wall changes nothing, approaching raises the density, receding lowers it.
+   The one-sided form ratchets the density up near a wall at rest (docs/validation.md). */
+template <bool APPROACH> struct PaperWallT {
+  static constexpr bool enabled = true;
+  const double *const *normal = nullptr;
+  const double *const *vtilde = nullptr;
+  template <class Visc>
+  WallTerms terms(const Visc &, const double *d, double F, const double *vfb, double mf,
+                  double mb, double Pf, double Pb, double muf, double mub, double irr, int b,
+                  const double *) const
+  {
+    const double *n = normal[b];
+    const double vn = vfb[0] * n[0] + vfb[1] * n[1] + vfb[2] * n[2];
+    const double dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+    WallTerms t;
+    if constexpr (APPROACH)
+      t.drho = vn < 0.0 ? mb * (vfb[0] * d[0] + vfb[1] * d[1] + vfb[2] * d[2]) * F : 0.0;
+    else
+      t.drho = mb * vn * dn * F;
+    const double Ps = Pf + Pb;
+    const double fm = Ps > 0.0 ? -mf * mb * Ps * irr * F * dn : 0.0;
+    t.f[0] = fm * n[0];
+    t.f[1] = fm * n[1];
+    t.f[2] = fm * n[2];
+    return t;
+  }
+};
+
+/* Adami, Hu & Adams (2012, J. Comput. Phys. 231:7057) generalised wall: the full pairwise
+   pressure term with P_b and the standard continuity term; with NOSLIP the viscous term
+   uses the extrapolated wall velocity v~_b = 2 v_w - (Shepard average of v_fluid at b). */
+template <bool NOSLIP> struct AdamiWall {
+  static constexpr bool enabled = true;
+  const double *const *normal = nullptr;
+  const double *const *vtilde = nullptr;
+  template <class Visc>
+  WallTerms terms(const Visc &visc, const double *d, double F, const double *vfb, double mf,
+                  double mb, double Pf, double Pb, double muf, double mub, double irr, int b,
+                  const double *vf) const
+  {
+    WallTerms t;
+    t.drho = mb * (vfb[0] * d[0] + vfb[1] * d[1] + vfb[2] * d[2]) * F;
+    const double fp = -mf * mb * (Pf + Pb) * irr * F;
+    t.f[0] = fp * d[0];
+    t.f[1] = fp * d[1];
+    t.f[2] = fp * d[2];
+    if constexpr (NOSLIP && Visc::enabled) {
+      PairGeom g;
+      g.F = F;
+      const double fv = mf * mb * visc.factor(g, muf, mub, irr);
+      const double *vt = vtilde[b];
+      t.f[0] += fv * (vf[0] - vt[0]);
+      t.f[1] += fv * (vf[1] - vt[1]);
+      t.f[2] += fv * (vf[2] - vt[2]);
+    }
+    return t;
+  }
+};
+
 }    // namespace sphcast
 
 #endif

@@ -7,6 +7,7 @@
 #include "lammps.h"
 
 #include "fix_sphcast_integrate.h"
+#include "fix_sphcast_wall.h"
 #include "pair_sphcast.h"
 
 using namespace LAMMPS_NS;
@@ -19,6 +20,11 @@ static Pair *pair_sphcast_creator(LAMMPS *lmp)
 static Fix *fix_sphcast_integrate_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSPHCastIntegrate(lmp, argc, argv);
+}
+
+static Fix *fix_sphcast_wall_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSPHCastWall(lmp, argc, argv);
 }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -41,5 +47,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "sphcast/integrate";
   plugin.info = "sphcast: leap-frog integration with CFL-adaptive time step";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_integrate_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.name = "sphcast/wall";
+  plugin.info = "sphcast: dummy-particle wall with CSPM pressure (paper or Adami model)";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_wall_creator;
   (*reg)(&plugin, lmp);
 }

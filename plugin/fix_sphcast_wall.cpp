@@ -1,0 +1,598 @@
+/* ----------------------------------------------------------------------
+   sphcast: fix sphcast/wall
+
+   Dummy-particle wall of Song et al. (2019) section 1.4 (model.md section 4). Every step,
+   before the forces, each wall particle b with fluid neighbours j gets
+     P_b = sum_j V_j [P_j + rho_j (g - a_b).(x_b - x_j)] W_bj / sum_j V_j W_bj   (eq. 8)
+   (Shepard-normalised; Taylor term after Adami, Hu & Adams 2012, eq. 27) and
+   rho_b = rho0 ((P_b - pb)/B + 1)^(1/gamma). A wall particle without fluid neighbours keeps
+   rho0. The fluid-wall pair terms (model paper: eqs. 6-7; model adami) are evaluated in
+   pair sphcast's loop as a wall policy; this fix supplies P_b (through rho_b), the normals
+   and, for no-slip, the extrapolated wall velocity 2 v_w - v~_b.
+
+   The wall-fluid pairs are taken from the pair's half list once per neighbour-list build,
+   so a step costs one pass over those pairs only: wall particles away from the fluid cost
+   nothing.
+------------------------------------------------------------------------- */
+
+#include "fix_sphcast_wall.h"
+
+#include "pair_sphcast.h"
+#include "sphcast_kernels.h"
+#include "sphcast_parse.h"
+#include "sphcast_physics.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "memory.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "update.h"
+
+#include <cmath>
+#include <cstring>
+#include <algorithm>
+#include <unordered_set>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using namespace sphcast;
+
+enum { COMM_NORMALS = 0, COMM_STATE = 1 };
+
+/* ---------------------------------------------------------------------- */
+
+FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
+    normal(nullptr), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
+    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), list_built(-1)
+{
+  const std::string cmd = "Fix sphcast/wall";
+  if (narg < 4) utils::missing_cmd_args(FLERR, "fix sphcast/wall", error);
+  if (!atom->rho_flag || !atom->vest_flag)
+    error->all(FLERR, "Fix sphcast/wall requires atom_style sph (rho, drho, vest)");
+  fluidgroup = group->find(arg[3]);
+  if (fluidgroup < 0) error->all(FLERR, "Fix sphcast/wall: fluid group {} does not exist", arg[3]);
+  fluidbit = group->bitmask[fluidgroup];
+  if (fluidbit == groupbit)
+    error->all(FLERR, "Fix sphcast/wall: the fluid group {} is the wall group", arg[3]);
+  vwall[0] = vwall[1] = vwall[2] = 0.0;
+
+  int iarg = 4;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (key != "model" && key != "slip" && key != "normals" && key != "velocity" &&
+        key != "continuity")
+      error->all(FLERR, "{}: unknown keyword {}", cmd, key);
+    const int need = key == "velocity" ? 3 : 1;
+    if (iarg + need >= narg) error->all(FLERR, "{}: keyword {} needs {} value(s)", cmd, key, need);
+    const std::string val = arg[iarg + 1];
+    if (key == "model") {
+      if (val == "paper") model = MODEL_PAPER;
+      else if (val == "adami") model = MODEL_ADAMI;
+      else error->all(FLERR, "{}: unknown model {} (paper or adami)", cmd, val);
+    } else if (key == "slip") {
+      if (val == "free") noslip = 0;
+      else if (val == "no") noslip = 1;
+      else error->all(FLERR, "{}: unknown slip {} (free or no)", cmd, val);
+    } else if (key == "continuity") {
+      if (val == "normal") approach = 0;
+      else if (val == "approach") approach = 1;
+      else error->all(FLERR, "{}: unknown continuity {} (normal or approach)", cmd, val);
+    } else if (key == "normals") {
+      if (val == "auto") normals_auto = 1;
+      else {
+        normals_auto = 0;
+        normals_name = utils::strmatch(val, "^d2_") ? val.substr(3) : val;
+      }
+    } else if (key == "velocity") {
+      for (int k = 0; k < 3; k++) vwall[k] = parse_number(error, cmd, key, arg[iarg + 1 + k]);
+      moving = (vwall[0] != 0.0 || vwall[1] != 0.0 || vwall[2] != 0.0);
+    }
+    iarg += 1 + need;
+  }
+  if (model == MODEL_ADAMI && approach)
+    error->all(FLERR, "{}: continuity approach belongs to model paper", cmd);
+  if (model == MODEL_PAPER && noslip)
+    error->all(FLERR, "{}: slip no needs model adami (the paper's wall is free-slip)", cmd);
+
+  comm_forward = 4;
+  comm_reverse = 5;
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+  for (int i = 0; i < atom->nmax; i++) normal[i][0] = normal[i][1] = normal[i][2] = 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixSPHCastWall::~FixSPHCastWall()
+{
+  if (modify->get_fix_by_id(id)) atom->delete_callback(id, Atom::GROW);
+  memory->destroy(normal);
+  memory->destroy(sums);
+  memory->destroy(vtilde);
+}
+
+int FixSPHCastWall::setmask()
+{
+  int mask = PRE_FORCE;
+  if (moving) mask |= INITIAL_INTEGRATE;
+  return mask;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastWall::init()
+{
+  pair = dynamic_cast<PairSPHCast *>(force->pair_match("sphcast", 1));
+  if (!pair) error->all(FLERR, "Fix sphcast/wall requires pair_style sphcast");
+  if (modify->get_fix_by_style("^sphcast/wall").size() > 1)
+    error->all(FLERR, "Fix sphcast/wall: only one sphcast/wall fix is supported; put all wall "
+                      "particles in one group");
+  if (group->count(igroup) == 0) error->all(FLERR, "Fix sphcast/wall: wall group {} is empty",
+                                            group->names[igroup]);
+
+  // the wall must not be time integrated by fix sphcast/integrate
+  for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
+    const int *mask = atom->mask;
+    int overlap = 0, all;
+    for (int i = 0; i < atom->nlocal; i++)
+      if ((mask[i] & groupbit) && (mask[i] & ifix->groupbit)) overlap = 1;
+    MPI_Allreduce(&overlap, &all, 1, MPI_INT, MPI_MAX, world);
+    if (all)
+      error->all(FLERR, "Fix sphcast/wall: wall group {} overlaps the group of fix {} {}",
+                 group->names[igroup], ifix->id, ifix->style);
+  }
+
+  gvec = nullptr;
+  for (auto &ifix : modify->get_fix_by_style("^gravity")) {
+    int dim;
+    gvec = (double *) ifix->extract("gvec", dim);
+  }
+
+  if (!normals_auto) {
+    int flag, cols;
+    const int idx = atom->find_custom(normals_name.c_str(), flag, cols);
+    if (idx < 0 || flag != 1 || cols != 3)
+      error->all(FLERR,
+                 "Fix sphcast/wall: normals {} is not a per-atom vector of 3 (define it with "
+                 "'fix ID all property/atom d2_{} 3')",
+                 normals_name, normals_name);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastWall::setup_pre_force(int vflag)
+{
+  if (!normals_ready) {
+    set_normals();
+    normals_ready = 1;
+  }
+  list_built = -1;
+  pre_force(vflag);
+}
+
+/* ----------------------------------------------------------------------
+   move the wall at its constant velocity (only with the velocity keyword)
+------------------------------------------------------------------------- */
+
+void FixSPHCastWall::initial_integrate(int)
+{
+  double **x = atom->x;
+  const int *mask = atom->mask;
+  const double dt = update->dt;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (mask[i] & groupbit)
+      for (int k = 0; k < 3; k++) x[i][k] += dt * vwall[k];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastWall::pre_force(int)
+{
+  if (neighbor->lastcall != list_built) {
+    build_pairs();
+    comm_mode = COMM_NORMALS;
+    comm->forward_comm(this, 3);
+    list_built = neighbor->lastcall;
+  }
+  grow_step_arrays();
+
+  // wall velocity: v and vest of wall particles (owned and ghost)
+  double **v = atom->v;
+  double **vest = atom->vest;
+  const int *mask = atom->mask;
+  const int nall = atom->nlocal + atom->nghost;
+  for (int i = 0; i < nall; i++)
+    if (mask[i] & groupbit)
+      for (int k = 0; k < 3; k++) v[i][k] = vest[i][k] = vwall[k];
+
+  int dim;
+  const int kernel = *(int *) pair->extract("kernel", dim);
+  if (domain->dimension == 3) {
+    if (kernel == 1) interpolate<WendlandC2<3>>();
+    else interpolate<CubicSpline<3>>();
+  } else {
+    if (kernel == 1) interpolate<WendlandC2<2>>();
+    else interpolate<CubicSpline<2>>();
+  }
+}
+
+/* ----------------------------------------------------------------------
+   Shepard (CSPM) interpolation of eq. 8 over the wall-fluid pairs
+------------------------------------------------------------------------- */
+
+template <class Kernel> void FixSPHCastWall::interpolate()
+{
+  double **x = atom->x;
+  double **vest = atom->vest;
+  double *rho = atom->rho;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  const int newton = force->newton_pair;
+
+  Kernel W;
+  W.set_h(pair->h_global);
+  // fix gravity's acceleration; with a variable magnitude it is set in its post_force, so
+  // before the first force call it may not be set yet: then no Taylor term for that call
+  double g[3] = {0.0, 0.0, 0.0};
+  if (gvec && std::isfinite(gvec[0]) && std::isfinite(gvec[1]) && std::isfinite(gvec[2]) &&
+      std::fabs(gvec[0]) + std::fabs(gvec[1]) + std::fabs(gvec[2]) < 1.0e30)
+    for (int k = 0; k < 3; k++) g[k] = gvec[k];
+
+  const int nclear = newton ? nall : nlocal;
+  for (int i = 0; i < nclear; i++)
+    for (int k = 0; k < 5; k++) sums[i][k] = 0.0;
+
+  const size_t np = pw_.size();
+  for (size_t p = 0; p < np; p++) {
+    const int b = pw_[p], j = pf_[p];
+    if (!newton && b >= nlocal) continue;
+    const double d[3] = {x[b][0] - x[j][0], x[b][1] - x[j][1], x[b][2] - x[j][2]};
+    const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double w = W.w(r);
+    if (w == 0.0) continue;
+    const int tj = type[j];
+    const TaitEOS eos{pair->rho0[tj], pair->B[tj], pair->gamma, pair->pb};
+    const double mj = rmass ? rmass[j] : mass[tj];
+    const double Vw = mj / rho[j] * w;
+    const double Pbj = eos.pressure(rho[j]) + rho[j] * (g[0] * d[0] + g[1] * d[1] + g[2] * d[2]);
+    sums[b][0] += Vw;
+    sums[b][1] += Vw * Pbj;
+    sums[b][2] += Vw * vest[j][0];
+    sums[b][3] += Vw * vest[j][1];
+    sums[b][4] += Vw * vest[j][2];
+  }
+  if (newton) comm->reverse_comm(this);
+
+  for (int b = 0; b < nlocal; b++) {
+    if (!(mask[b] & groupbit)) continue;
+    const int tb = type[b];
+    const TaitEOS eos{pair->rho0[tb], pair->B[tb], pair->gamma, pair->pb};
+    if (sums[b][0] > 0.0) {
+      const double Pb = sums[b][1] / sums[b][0];
+      // inverse EOS, kept finite under strong tension
+      const double base = std::max((Pb - eos.pb) / eos.B + 1.0, 1.0e-3);
+      rho[b] = eos.rho0 * std::pow(base, 1.0 / eos.gamma);
+      for (int k = 0; k < 3; k++) vtilde[b][k] = 2.0 * vwall[k] - sums[b][2 + k] / sums[b][0];
+    } else {
+      rho[b] = eos.rho0;
+      for (int k = 0; k < 3; k++) vtilde[b][k] = vwall[k];
+    }
+  }
+  comm_mode = COMM_STATE;
+  comm->forward_comm(this, 4);
+}
+
+/* ----------------------------------------------------------------------
+   the wall-fluid pairs of the pair style's half list (after each neighbour build)
+------------------------------------------------------------------------- */
+
+void FixSPHCastWall::build_pairs()
+{
+  pw_.clear();
+  pf_.clear();
+  NeighList *list = pair->list;
+  if (!list) error->all(FLERR, "Fix sphcast/wall: pair sphcast has no neighbour list yet");
+  const int *mask = atom->mask;
+  int wallwall = 0;
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    const int jnum = list->numneigh[i];
+    const bool iw = mask[i] & groupbit, ifl = mask[i] & fluidbit;
+    if (!iw && !ifl) continue;
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const bool jw = mask[j] & groupbit;
+      if (iw && jw) {
+        wallwall = 1;
+        continue;
+      }
+      if (iw && (mask[j] & fluidbit)) {
+        pw_.push_back(i);
+        pf_.push_back(j);
+      } else if (jw && ifl) {
+        pw_.push_back(j);
+        pf_.push_back(i);
+      }
+    }
+  }
+  int any;
+  MPI_Allreduce(&wallwall, &any, 1, MPI_INT, MPI_MAX, world);
+  if (any)
+    error->all(FLERR,
+               "Fix sphcast/wall: wall-wall pairs are in the neighbour list; exclude them with "
+               "'neigh_modify exclude group {} {}'",
+               group->names[igroup], group->names[igroup]);
+}
+
+/* ----------------------------------------------------------------------
+   normals: from a per-atom vector (d2_NAME) or derived from the wall particles
+------------------------------------------------------------------------- */
+
+void FixSPHCastWall::set_normals()
+{
+  if (normals_auto) {
+    auto_normals();
+    return;
+  }
+  int flag, cols;
+  const int idx = atom->find_custom(normals_name.c_str(), flag, cols);
+  double **src = atom->darray[idx];
+  const int *mask = atom->mask;
+  int bad = 0;
+  tagint badtag = 0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double n2 = src[i][0] * src[i][0] + src[i][1] * src[i][1] + src[i][2] * src[i][2];
+    if (!(n2 > 0.0)) {
+      bad = 1;
+      badtag = atom->tag[i];
+      continue;
+    }
+    const double in = 1.0 / std::sqrt(n2);
+    for (int k = 0; k < 3; k++) normal[i][k] = src[i][k] * in;
+  }
+  int any;
+  MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, world);
+  if (any) {
+    tagint t;
+    MPI_Allreduce(&badtag, &t, 1, MPI_LMP_TAGINT, MPI_MAX, world);
+    error->all(FLERR, "Fix sphcast/wall: normals {} is zero for wall particle {}", normals_name,
+               t);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   normals auto: wall particles on a lattice of spacing dx = (m/rho0)^(1/d). The normal of b
+   points to the nearest lattice site(s) inside the walls' bounding box that hold no wall
+   particle, i.e. into the cavity (ties, as at corners, are averaged). Outside the bounding
+   box counts as outside the mould, which is right for boxes, tanks and channels; moulds
+   whose outer surface is not their bounding box need 'normals NAME'.
+------------------------------------------------------------------------- */
+
+void FixSPHCastWall::auto_normals()
+{
+  const int dim = domain->dimension;
+  double **x = atom->x;
+  const int *mask = atom->mask;
+  const int *type = atom->type;
+  const int nlocal = atom->nlocal;
+
+  // spacing from the wall particles' volume
+  double loc[2] = {0.0, 0.0}, glob[2];
+  std::vector<double> mine;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit) {
+      const double m = atom->rmass ? atom->rmass[i] : atom->mass[type[i]];
+      loc[0] += std::pow(m / pair->rho0[type[i]], 1.0 / dim);
+      loc[1] += 1.0;
+      for (int k = 0; k < 3; k++) mine.push_back(x[i][k]);
+    }
+  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, world);
+  const double dx = glob[0] / glob[1];
+
+  // all wall positions on every rank (once, at setup)
+  int nme = (int) mine.size();
+  std::vector<int> counts(comm->nprocs), displs(comm->nprocs);
+  MPI_Allgather(&nme, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int ntot = 0;
+  for (int p = 0; p < comm->nprocs; p++) {
+    displs[p] = ntot;
+    ntot += counts[p];
+  }
+  std::vector<double> all(ntot);
+  MPI_Allgatherv(mine.data(), nme, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
+                 MPI_DOUBLE, world);
+
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (int p = 0; p < ntot; p += 3)
+    for (int k = 0; k < 3; k++) {
+      lo[k] = std::min(lo[k], all[p + k]);
+      hi[k] = std::max(hi[k], all[p + k]);
+    }
+  long long nx[3];
+  for (int k = 0; k < 3; k++) nx[k] = std::llround((hi[k] - lo[k]) / dx) + 1;
+  if (dim == 2) nx[2] = 1;
+  auto key = [&](long long a, long long b, long long c) { return a + nx[0] * (b + nx[1] * c); };
+  auto index = [&](const double *p, long long *ix) {
+    for (int k = 0; k < 3; k++) ix[k] = std::llround((p[k] - lo[k]) / dx);
+    if (dim == 2) ix[2] = 0;
+  };
+  std::unordered_set<long long> occupied;
+  occupied.reserve(ntot / 3 * 2);
+  for (int p = 0; p < ntot; p += 3) {
+    long long ix[3];
+    index(&all[p], ix);
+    occupied.insert(key(ix[0], ix[1], ix[2]));
+  }
+
+  const int K = 8;    // search reach in lattice units (walls up to 8 layers thick)
+  int bad = 0;
+  tagint badtag = 0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    long long ix[3];
+    index(x[i], ix);
+    double best = 1e300, n[3] = {0.0, 0.0, 0.0};
+    int limit = K;
+    for (int c = 1; c <= limit; c++) {
+      const int kz = dim == 3 ? c : 0;
+      for (int a = -c; a <= c; a++)
+        for (int b = -c; b <= c; b++)
+          for (int e = -kz; e <= kz; e++) {
+            if (std::max({std::abs(a), std::abs(b), std::abs(e)}) != c) continue;    // shell c
+            const long long s[3] = {ix[0] + a, ix[1] + b, ix[2] + e};
+            bool inside = true;
+            for (int k = 0; k < dim; k++) inside = inside && s[k] >= 0 && s[k] < nx[k];
+            if (!inside || occupied.count(key(s[0], s[1], s[2]))) continue;
+            const double d2 = double(a) * a + double(b) * b + double(e) * e;
+            const double il = 1.0 / std::sqrt(d2);
+            if (d2 < best - 1e-9) {
+              best = d2;
+              n[0] = a * il;
+              n[1] = b * il;
+              n[2] = e * il;
+            } else if (d2 < best + 1e-9) {
+              n[0] += a * il;
+              n[1] += b * il;
+              n[2] += e * il;
+            }
+          }
+      if (best < 1e299 && limit == K) limit = std::min(K, (int) std::ceil(c * std::sqrt(dim)));
+    }
+    const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(nn > 0.0)) {
+      bad = 1;
+      badtag = atom->tag[i];
+      continue;
+    }
+    for (int k = 0; k < 3; k++) normal[i][k] = n[k] / nn;
+  }
+  int any;
+  MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, world);
+  if (any) {
+    tagint t;
+    MPI_Allreduce(&badtag, &t, 1, MPI_LMP_TAGINT, MPI_MAX, world);
+    error->all(FLERR,
+               "Fix sphcast/wall: normals auto found no cavity side for wall particle {} (not on "
+               "a lattice, or no empty site within {} spacings): use 'normals NAME'",
+               t, K);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void *FixSPHCastWall::extract(const char *str, int &dim)
+{
+  dim = 0;
+  if (strcmp(str, "wall/model") == 0) return (void *) &model;
+  if (strcmp(str, "wall/noslip") == 0) return (void *) &noslip;
+  if (strcmp(str, "wall/approach") == 0) return (void *) &approach;
+  dim = 2;
+  if (strcmp(str, "wall/normal") == 0) return (void *) normal;
+  if (strcmp(str, "wall/vtilde") == 0) return (void *) vtilde;
+  return nullptr;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastWall::grow_step_arrays()
+{
+  if (atom->nmax > nmax_step) {
+    nmax_step = atom->nmax;
+    memory->destroy(sums);
+    memory->destroy(vtilde);
+    memory->create(sums, nmax_step, 5, "sphcast/wall:sums");
+    memory->create(vtilde, nmax_step, 3, "sphcast/wall:vtilde");
+    for (int i = 0; i < nmax_step; i++) vtilde[i][0] = vtilde[i][1] = vtilde[i][2] = 0.0;
+  }
+}
+
+void FixSPHCastWall::grow_arrays(int nmax)
+{
+  memory->grow(normal, nmax, 3, "sphcast/wall:normal");
+}
+
+void FixSPHCastWall::copy_arrays(int i, int j, int)
+{
+  for (int k = 0; k < 3; k++) normal[j][k] = normal[i][k];
+}
+
+int FixSPHCastWall::pack_exchange(int i, double *buf)
+{
+  for (int k = 0; k < 3; k++) buf[k] = normal[i][k];
+  return 3;
+}
+
+int FixSPHCastWall::unpack_exchange(int nlocal, double *buf)
+{
+  for (int k = 0; k < 3; k++) normal[nlocal][k] = buf[k];
+  return 3;
+}
+
+int FixSPHCastWall::pack_forward_comm(int n, int *list, double *buf, int, int *)
+{
+  int m = 0;
+  if (comm_mode == COMM_NORMALS) {
+    for (int k = 0; k < n; k++)
+      for (int c = 0; c < 3; c++) buf[m++] = normal[list[k]][c];
+  } else {
+    const double *rho = atom->rho;
+    for (int k = 0; k < n; k++) {
+      const int j = list[k];
+      buf[m++] = rho[j];
+      for (int c = 0; c < 3; c++) buf[m++] = vtilde[j][c];
+    }
+  }
+  return m;
+}
+
+void FixSPHCastWall::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  if (comm_mode == COMM_NORMALS) {
+    for (int i = first; i < first + n; i++)
+      for (int c = 0; c < 3; c++) normal[i][c] = buf[m++];
+  } else {
+    double *rho = atom->rho;
+    const int *mask = atom->mask;
+    for (int i = first; i < first + n; i++) {
+      const double r = buf[m++];
+      if (mask[i] & groupbit) rho[i] = r;
+      for (int c = 0; c < 3; c++) vtilde[i][c] = buf[m++];
+    }
+  }
+}
+
+int FixSPHCastWall::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < 5; k++) buf[m++] = sums[i][k];
+  return m;
+}
+
+void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < 5; k++) sums[list[i]][k] += buf[m++];
+}
+
+double FixSPHCastWall::memory_usage()
+{
+  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_step * 8 * sizeof(double) +
+      (double) (pw_.capacity() + pf_.capacity()) * sizeof(int);
+}

@@ -1,0 +1,67 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   sphcast: fix sphcast/wall, dummy-particle walls whose pressure is interpolated from the
+   fluid by CSPM (Shepard) with the hydrostatic Taylor term. See docs/fix_sphcast_wall.md.
+------------------------------------------------------------------------- */
+
+#ifndef LMP_FIX_SPHCAST_WALL_H
+#define LMP_FIX_SPHCAST_WALL_H
+
+#include "fix.h"
+
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixSPHCastWall : public Fix {
+ public:
+  FixSPHCastWall(class LAMMPS *, int, char **);
+  ~FixSPHCastWall() override;
+  int setmask() override;
+  void init() override;
+  void setup_pre_force(int) override;
+  void pre_force(int) override;
+  void initial_integrate(int) override;
+  void *extract(const char *, int &) override;
+
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_forward_comm(int, int *, double *, int, int *) override;
+  void unpack_forward_comm(int, int, double *) override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
+  double memory_usage() override;
+
+  enum { MODEL_PAPER = 0, MODEL_ADAMI = 1 };
+
+ protected:
+  int fluidgroup, fluidbit;
+  int model, noslip, approach;
+  int normals_auto;
+  std::string normals_name;
+  double vwall[3];
+  int moving;
+
+  double **normal;     // per-atom unit normal into the fluid (owned: migrates; ghosts: comm)
+  double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3)
+  double **vtilde;     // velocity used for the wall in the viscous term (no-slip)
+  int nmax_step;
+  int normals_ready;
+  int comm_mode;
+
+  class PairSPHCast *pair;
+  double *gvec;    // acceleration of fix gravity (nullptr: none)
+  bigint list_built;
+  std::vector<int> pw_, pf_;    // wall-fluid pairs of the pair's half list (wall, fluid)
+
+  void build_pairs();
+  void set_normals();
+  void auto_normals();
+  template <class Kernel> void interpolate();
+  void grow_step_arrays();
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
