@@ -103,6 +103,9 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
 
   comm_forward = 4;
   comm_reverse = 5;
+  peratom_flag = 1;    // the normals, for dumps: f_ID[1..3]
+  size_peratom_cols = 3;
+  peratom_freq = 1;
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
   for (int i = 0; i < atom->nmax; i++) normal[i][0] = normal[i][1] = normal[i][2] = 0.0;
@@ -523,6 +526,7 @@ void FixSPHCastWall::grow_step_arrays()
 void FixSPHCastWall::grow_arrays(int nmax)
 {
   memory->grow(normal, nmax, 3, "sphcast/wall:normal");
+  array_atom = normal;
 }
 
 void FixSPHCastWall::copy_arrays(int i, int j, int)

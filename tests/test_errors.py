@@ -144,3 +144,76 @@ def test_repeated_pair_style_resets_defaults():
     again = forces(["pair_style sphcast kernel wendland pb 500 gamma 3 viscosity none"])
     assert np.abs(fresh).max() > 0
     assert np.array_equal(fresh, again)
+
+
+# ---------------------------------------------------------------- fix sphcast/wall
+WALLBOX = [
+    "units si", "dimension 2", "atom_style sph", "boundary p p p", "atom_modify map array",
+    "region box block 0 0.01 0 0.01 -0.0005 0.0005", "create_box 2 box",
+    "lattice sq 0.001 origin 0.5 0.5 0", "region low block INF INF INF 0.003 INF INF units box",
+    "create_atoms 1 box", "mass * 1.0e-3", "set region low type 2",
+    "group fluid type 1", "group wall type 2", "set group all sph/rho 1000.0",
+    "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 1e-3 0.0012",
+    "neigh_modify exclude group wall wall", "fix int fluid sphcast/integrate",
+]
+
+WALL_CASES = [
+    ("fix w wall sphcast/wall", ["fix sphcast/wall", "missing"]),
+    ("fix w wall sphcast/wall water", ["Fix sphcast/wall", "fluid group water"]),
+    ("fix w wall sphcast/wall wall", ["Fix sphcast/wall", "fluid group wall", "wall group"]),
+    ("fix w wall sphcast/wall fluid model dbc", ["Fix sphcast/wall", "model dbc"]),
+    ("fix w wall sphcast/wall fluid model", ["Fix sphcast/wall", "model", "needs"]),
+    ("fix w wall sphcast/wall fluid model adami slip partial", ["Fix sphcast/wall", "slip partial"]),
+    ("fix w wall sphcast/wall fluid slip no", ["Fix sphcast/wall", "slip no", "adami"]),
+    ("fix w wall sphcast/wall fluid model adami continuity approach",
+     ["Fix sphcast/wall", "continuity approach", "paper"]),
+    ("fix w wall sphcast/wall fluid continuity half", ["Fix sphcast/wall", "continuity half"]),
+    ("fix w wall sphcast/wall fluid velocity 1 0", ["Fix sphcast/wall", "velocity", "3 value"]),
+    ("fix w wall sphcast/wall fluid velocity 1 0 fast", ["Fix sphcast/wall", "velocity", "fast"]),
+    ("fix w wall sphcast/wall fluid friction 0.3", ["Fix sphcast/wall", "unknown keyword", "friction"]),
+]
+
+
+@pytest.mark.parametrize("cmd,words", WALL_CASES, ids=[c[0] for c in WALL_CASES])
+def test_wall_errors(cmd, words):
+    expect_error(WALLBOX + [cmd], words)
+
+
+def test_wall_normals_name_missing():
+    expect_error(WALLBOX + ["fix w wall sphcast/wall fluid normals nrm", "run 0"],
+                 ["Fix sphcast/wall", "normals nrm", "property/atom d2_nrm 3"])
+
+
+def test_wall_normals_name_zero():
+    expect_error(WALLBOX + ["fix nrm all property/atom d2_nrm 3",
+                            "fix w wall sphcast/wall fluid normals nrm", "run 0"],
+                 ["Fix sphcast/wall", "normals nrm", "zero"])
+
+
+def test_wall_empty_group():
+    expect_error(WALLBOX + ["group none empty", "fix w none sphcast/wall fluid", "run 0"],
+                 ["Fix sphcast/wall", "wall group none", "empty"])
+
+
+def test_wall_needs_pair_sphcast():
+    expect_error(WALLBOX[:-4] + ["pair_style zero 0.002", "pair_coeff * *",
+                                 "fix w wall sphcast/wall fluid", "run 0"],
+                 ["Fix sphcast/wall", "pair_style sphcast"])
+
+
+def test_wall_must_not_be_integrated():
+    expect_error(WALLBOX + ["fix int2 wall sphcast/integrate", "fix w wall sphcast/wall fluid",
+                            "run 0"], ["Fix sphcast/wall", "overlaps", "int2"])
+
+
+def test_wall_wall_pairs_must_be_excluded():
+    box = [c for c in WALLBOX if not c.startswith("neigh_modify")]
+    expect_error(box + ["fix nrm all property/atom d2_nrm 3", "set group wall d2_nrm[2] 1.0",
+                        "fix w wall sphcast/wall fluid normals nrm", "run 0"],
+                 ["Fix sphcast/wall", "wall-wall", "neigh_modify exclude group wall wall"])
+
+
+def test_wall_auto_normals_without_cavity():
+    """A wall that fills its own bounding box has no cavity side: a clear error."""
+    expect_error(WALLBOX + ["fix w wall sphcast/wall fluid", "run 0"],
+                 ["Fix sphcast/wall", "normals auto", "no cavity side", "normals NAME"])

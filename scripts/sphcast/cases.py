@@ -52,3 +52,121 @@ def taylor_green(style: str = "sphcast", N: int = 100, tend: float = 1.0, chunk:
     return {"style": style, "N": N, "t": t, "steps": steps, "wall_s": wall,
             "vmax": vmax, "exact": decay, "vmax_err": vmax / decay - 1.0,
             "amp_err": amp / decay - 1.0, **{k: v for k, v in vars.items()}}
+
+
+def martin_moyce_front(path=None) -> np.ndarray:
+    """Martin & Moyce (1952) n^2 = 2 surge front: columns T, Z."""
+    from pathlib import Path
+
+    cands = [Path(path)] if path else []
+    here = Path(__file__).resolve()
+    for base in (Path.cwd(), *here.parents):
+        cands.append(base / "shared" / "reference" / "dambreak" / "martin_moyce_1952_n2eq2_a2.25in_front.csv")
+        cands.append(base.parent / "shared" / "reference" / "dambreak" / "martin_moyce_1952_n2eq2_a2.25in_front.csv")
+    for c in cands:
+        if c.exists():
+            return _read_csv(c)
+    raise FileNotFoundError("shared/reference/dambreak/martin_moyce_1952_n2eq2_a2.25in_front.csv")
+
+
+def _read_csv(path) -> np.ndarray:
+    rows = []
+    for line in open(path):
+        line = line.strip()
+        if not line or line.startswith("#") or line[0].isalpha():
+            continue
+        rows.append([float(v) for v in line.split(",")[:2]])
+    return np.array(rows)
+
+
+def front_errors(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, align=(1.19, 1.44)) -> dict:
+    """Front-time errors |dT|/T against the experiment, with the clock aligned as M&M did
+    (T = 1.19 at Z = 1.44): the simulated front's time at each measured Z, shifted."""
+    Zm = np.maximum.accumulate(Z)    # the front never recedes
+    keep = np.concatenate([[True], np.diff(Zm) > 0])
+    Tm, Zm = T[keep], Zm[keep]
+    t_align = np.interp(align[1], Zm, Tm)
+    shift = align[0] - t_align
+    sel = (ref[:, 1] >= align[1]) & (ref[:, 1] <= Zm.max())
+    Ts = np.interp(ref[sel, 1], Zm, Tm) + shift
+    rel = np.abs(Ts - ref[sel, 0]) / ref[sel, 0]
+    return {"mean_rel_err": float(rel.mean()), "max_rel_err": float(rel.max()),
+            "n_points": int(sel.sum()), "clock_shift": float(shift)}
+
+
+def dambreak(ndx: int = 20, Tend: float = 3.4, style: str = "sphcast", **vars) -> dict:
+    """2D Martin & Moyce dam break, front error against the experiment and penetration.
+
+    ``style`` sphcast: inputs/dambreak/in.dambreak (vars: wall = paper|adami|stationary,
+    kernel, hfac); stock: in.dambreak_stock (vars: sfac, alpha)."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "db")
+        args = ["-screen", "none", "-log", "none", "-nocite", "-var", "ndx", str(ndx),
+                "-var", "Tend", str(Tend), "-var", "out", out]
+        for k, v in vars.items():
+            args += ["-var", k, str(v)]
+        lmp = make_lammps(args)
+        t0 = time.perf_counter()
+        lmp.file(str(find_deck("dambreak/in.dambreak" + ("_stock" if style == "stock" else ""))))
+        wall = time.perf_counter() - t0
+        n = lmp.get_natoms()
+        x = np.array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3)
+        typ = np.array(lmp.gather_atoms("type", 0, 1))
+        a = 0.05715
+        dx = a / ndx
+        nwater = int((typ == 1).sum())
+        fl = x[typ == 1]
+        # the wall surface is at x = 0, x = 5a, y = 0 (half a spacing in front of the first
+        # layer of wall particles): "inside" = past the first layer, depth = worst overshoot
+        depth = np.max(np.concatenate([-fl[:, 0], fl[:, 0] - 5 * a, -fl[:, 1], [0.0]])) / dx
+        penetrated = int(((fl[:, 0] < -0.5 * dx) | (fl[:, 0] > 5 * a + 0.5 * dx)
+                          | (fl[:, 1] < -0.5 * dx)).sum())
+        steps = int(lmp.get_thermo("step"))
+        lmp.close()
+        data = _read_columns(out + ".front")
+    errs = front_errors(data[:, 0], data[:, 1], martin_moyce_front())
+    return {"style": style, "ndx": ndx, "wall_s": wall, "steps": steps, "n_water": nwater,
+            "penetrated": penetrated, "overshoot_dx": float(depth), "T": data[:, 0], "Z": data[:, 1], **errs, **vars}
+
+
+def _read_columns(path) -> np.ndarray:
+    rows = [list(map(float, l.split())) for l in open(path) if l.strip() and not l.startswith("#")]
+    return np.array(rows)
+
+
+def hydrostatic(model: str = "adami", dim: int = 2, ndx: int = 45, tend: float = 3.0,
+                **vars) -> dict:
+    """Hydrostatic tank (inputs/hydrostatic/in.hydrostatic): RMS pressure error against
+    rho0 g (H - y) over the fluid deeper than 3 dx below the surface, in units of rho0 g H;
+    max speed in units of sqrt(g H); fluid particles inside the walls (beyond the wall
+    surface at x = 0, x = 2, y = 0)."""
+    args = ["-screen", "none", "-log", "none", "-nocite", "-var", "model", model,
+            "-var", "dim", str(dim), "-var", "ndx", str(ndx), "-var", "tend", str(tend)]
+    for k, v in vars.items():
+        args += ["-var", k, str(v)]
+    lmp = make_lammps(args)
+    t0 = time.perf_counter()
+    lmp.file(str(find_deck("hydrostatic/in.hydrostatic")))
+    wall = time.perf_counter() - t0
+    n = lmp.get_natoms()
+    x = np.array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3)
+    v = np.array(lmp.gather_atoms("v", 1, 3)).reshape(n, 3)
+    rho = np.array(lmp.gather_atoms("rho", 1, 1))
+    typ = np.array(lmp.gather_atoms("type", 0, 1))
+    lmp.close()
+    H, g, rho0 = 0.9, 1.0, 1.0
+    c0 = 10.0 * math.sqrt(g * H)
+    B = rho0 * c0**2 / 7.0
+    dx = H / ndx
+    fl = typ == 1
+    P = B * ((rho / rho0) ** 7 - 1.0)
+    y = x[:, 1]
+    sel = fl & (y < H - 3 * dx)
+    rms = float(np.sqrt(((P[sel] - rho0 * g * (H - y[sel])) ** 2).mean()) / (rho0 * g * H))
+    vmax = float(np.sqrt((v[fl] ** 2).sum(1)).max() / math.sqrt(g * H))
+    inside = int(((x[fl, 0] < 0) | (x[fl, 0] > 2.0) | (y[fl] < 0)).sum())
+    return {"model": model, "dim": dim, "ndx": ndx, "rms_p": rms, "vmax": vmax,
+            "inside": inside, "wall_s": wall, "n_fluid": int(fl.sum()), **vars}

@@ -1,0 +1,31 @@
+"""2D Martin & Moyce dam break (n^2 = 2) at a/dx = 20: sphcast walls against the experiment
+and against stock sph/taitwater + fix sph + fix sph/stationary on the same deck."""
+
+import pytest
+
+from sphcast.cases import dambreak
+
+
+@pytest.fixture(scope="module")
+def stock():
+    return dambreak(20, style="stock")
+
+
+@pytest.mark.parametrize("wall", ["adami", "paper"])
+def test_dambreak_front_and_containment(wall, stock, record_property):
+    r = dambreak(20, wall=wall)
+    for k in ("mean_rel_err", "max_rel_err", "wall_s", "penetrated"):
+        record_property(f"sphcast_{k}", r[k])
+        record_property(f"stock_{k}", stock[k])
+    print(f"\ndam break a/dx=20 {wall}: mean {r['mean_rel_err']:.3f} max {r['max_rel_err']:.3f} "
+          f"({r['wall_s']:.1f} s, {r['penetrated']} inside); stock mean {stock['mean_rel_err']:.3f} "
+          f"max {stock['max_rel_err']:.3f} ({stock['wall_s']:.1f} s)")
+    assert r["n_points"] >= 10          # the front ran far enough to compare
+    assert r["penetrated"] == 0
+    assert r["mean_rel_err"] < stock["mean_rel_err"]
+    if wall == "adami":
+        assert r["mean_rel_err"] < 0.02
+        assert r["max_rel_err"] < 0.04
+    else:
+        assert r["mean_rel_err"] < 0.04
+        assert r["max_rel_err"] < 0.06
