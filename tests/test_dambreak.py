@@ -29,3 +29,15 @@ def test_dambreak_front_and_containment(wall, stock, record_property):
     else:
         assert r["mean_rel_err"] < 0.04
         assert r["max_rel_err"] < 0.06
+
+
+def test_dambreak_3d_runs_stable_to_the_far_wall():
+    """3D tank (a wide in z, walls on all sides), a/dx = 10, to just after the surge hits the
+    far wall at Z = 5: no lost atoms (the deck stops on a loss), no fluid inside a wall,
+    finite fields."""
+    import numpy as np
+
+    r = dambreak(10, dim=3, Tend=4.4)
+    assert r["Z"].max() >= 4.95          # reached the far wall (x = 5a)
+    assert r["penetrated"] == 0
+    assert np.all(np.isfinite(r["Z"]))

@@ -85,3 +85,21 @@ def test_mpi_walls_two_ranks_match_one(tmp_path):
         assert np.abs(a[k] - b[k]).max() < 1e-9 * 2.0
     fa = np.abs(a["fy"]).max()
     assert np.abs(a["fy"] - b["fy"]).max() < 1e-8 * fa
+
+
+def test_hydrostatic_3d_small_tank(record_property):
+    """3D tank, dx = H/15, periodic depth of 6 spacings, cubic h = 1.3 dx (the 3D cubic
+    spline's lattice gradient normalisation is 0.982 at 1.2 dx, 0.993 at 1.3 dx), Adami wall."""
+    r = hydrostatic("adami", dim=3, ndx=15, tend=4.0, kernel="cubic", hfac=1.3)
+    record_property("rms_p", r["rms_p"])
+    record_property("vmax", r["vmax"])
+    assert r["rms_p"] < 0.02
+    assert r["vmax"] < 0.01
+    assert r["inside"] == 0
+
+
+@pytest.mark.xfail(strict=True, reason="paper wall in 3D: rms p 6 %, max speed 15 % of "
+                   "sqrt(gH) at dx = H/15 (normal-only wall force, docs/validation.md)")
+def test_hydrostatic_3d_paper_model():
+    r = hydrostatic("paper", dim=3, ndx=15, tend=4.0, kernel="cubic", hfac=1.3)
+    assert r["rms_p"] < 0.02 and r["vmax"] < 0.01
