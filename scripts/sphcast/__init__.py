@@ -18,13 +18,15 @@ _HERE = Path(__file__).resolve().parent
 
 
 def plugin_dir() -> str:
-    """Folder holding ``sphcastplugin.so`` (the ``lammps.plugins`` entry point)."""
-    return str(_HERE / "lib")
+    """Folder holding ``sphcastplugin.so`` (the ``lammps.plugins`` entry point).
+
+    ``SPHCAST_PLUGIN_DIR`` in the environment points it at another build (development)."""
+    return os.environ.get("SPHCAST_PLUGIN_DIR") or str(_HERE / "lib")
 
 
 def plugin_path() -> str:
     """Full path of the plugin shared object."""
-    return str(_HERE / "lib" / "sphcastplugin.so")
+    return os.path.join(plugin_dir(), "sphcastplugin.so")
 
 
 def mpi_lib_dir() -> str | None:
