@@ -69,7 +69,23 @@ add_library(sphcastplugin MODULE ${SPHCAST_SOURCES})
 target_include_directories(sphcastplugin PRIVATE plugin "${LAMMPS_INCLUDE_DIR}" "${MPI_INCLUDE_DIR}")
 target_compile_definitions(sphcastplugin PRIVATE LAMMPS_SMALLBIG LMP_PLUGIN)
 target_link_libraries(sphcastplugin PRIVATE Eigen3::Eigen)
-target_compile_options(sphcastplugin PRIVATE -O3 -Wall -Wextra -Wno-unused-parameter)
+# -fno-math-errno and -fno-trapping-math let the pair terms vectorise (sqrt, selects) without
+# changing a value; -ffp-contract=off keeps a*b+c unfused, so every ISA gives the same bits.
+target_compile_options(sphcastplugin PRIVATE -O3 -fno-math-errno -fno-trapping-math -ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
+# -march=native: for a build from source on the machine that runs it (not for wheels, which
+# travel); on AVX-512VL CPUs it also enables the intrinsics pass of the pair loop.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=native SPHCAST_HAVE_MARCH_NATIVE)
+if(SPHCAST_HAVE_MARCH_NATIVE AND NOT DEFINED SKBUILD_PLATLIB_DIR)
+  set(_sphcast_native_default ON)
+else()
+  set(_sphcast_native_default OFF)
+endif()
+option(SPHCAST_NATIVE "Compile the plugin for this machine's CPU (-march=native)" ${_sphcast_native_default})
+if(SPHCAST_NATIVE)
+  target_compile_options(sphcastplugin PRIVATE -march=native)
+endif()
+message(STATUS "sphcast: SPHCAST_NATIVE=${SPHCAST_NATIVE}")
 set_target_properties(sphcastplugin PROPERTIES PREFIX "")
 
 # Header-only physics (kernels, EOS, terms) behind a C ABI, for tests through ctypes.

@@ -283,7 +283,7 @@ template <class Kernel> void FixSPHCastWall::interpolate()
     const int tb = type[b];
     const TaitEOS eos{pair->rho0[tb], pair->B[tb], pair->gamma, pair->pb};
     if (sums[b][0] > 0.0) {
-      const double Pb = sums[b][1] / sums[b][0];
+      const double Pb = std::max(sums[b][1] / sums[b][0], eos.pb);    // no wall suction
       // inverse EOS, kept finite under strong tension
       const double base = std::max((Pb - eos.pb) / eos.B + 1.0, 1.0e-3);
       rho[b] = eos.rho0 * std::pow(base, 1.0 / eos.gamma);

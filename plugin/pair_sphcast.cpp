@@ -30,6 +30,15 @@
 #include <algorithm>
 #include <cstring>
 
+// pass 1 of the pair loop with AVX2 loads and an AVX-512VL compress-store when the build targets
+// such a CPU (-march=native on one, see SPHCAST_NATIVE in CMakeLists.txt); same result
+#if defined(__AVX512F__) && defined(__AVX512VL__) && !defined(SPHCAST_NO_INTRINSICS)
+#define SPHCAST_AVX512 1
+#include <immintrin.h>
+#else
+#define SPHCAST_AVX512 0
+#endif
+
 using namespace LAMMPS_NS;
 using namespace sphcast;
 
@@ -266,7 +275,10 @@ void *PairSPHCast::extract(const char *str, int &dim)
 void PairSPHCast::precompute()
 {
   const int nall = atom->nlocal + atom->nghost;
-  if ((int) part_.size() < nall) part_.resize(nall + nall / 8 + 16);
+  if ((int) part_.size() < nall) {
+    part_.resize(nall + nall / 8 + 16);
+    pos_.resize(part_.size());
+  }
   double **x = atom->x;
   double **vest = atom->vest;
   const double *rho = atom->rho;
@@ -284,10 +296,12 @@ void PairSPHCast::precompute()
                  "sph/rho'",
                  atom->tag[i], rho[i]);
     const TaitEOS eos{rho0[t], B[t], gam, pb};
+    Position &q = pos_[i];
+    q.x[0] = x[i][0];
+    q.x[1] = x[i][1];
+    q.x[2] = x[i][2];
+    q.pad = 0.0;
     Particle &p = part_[i];
-    p.x[0] = x[i][0];
-    p.x[1] = x[i][1];
-    p.x[2] = x[i][2];
     p.v[0] = vest[i][0];
     p.v[1] = vest[i][1];
     p.v[2] = vest[i][2];
@@ -296,6 +310,7 @@ void PairSPHCast::precompute()
     p.m = rmass ? rmass[i] : mass[t];
     p.mu = mu[t];
     p.kind = (mask[i] & wbit) ? 1 : 0;
+    p.pad = 0;
   }
 }
 
@@ -376,7 +391,16 @@ void PairSPHCast::dispatch_ev(const Wall &wall)
 }
 
 /* ----------------------------------------------------------------------
-   the hot loop: one line per term
+   the hot loop, in three passes over chunks of each neighbour list so that the middle
+   one vectorises:
+     1. geometry: x_ij and r^2 for every entry; the entries inside the support are
+        compacted into small local arrays without a branch;
+     2. terms: one line per term for the compacted pairs, written to local arrays
+        (no stores outside them, so the compiler vectorises it, gathers included);
+     3. sums: i's sums and the scatter to j, in the list's order (same sums, same
+        rounding as a single loop).
+   A per-pair branch that only changes values (e.g. a wall policy on pi.kind | pj.kind)
+   belongs in pass 2 as a select on loaded values; one that must write elsewhere in pass 3.
 ------------------------------------------------------------------------- */
 
 template <class Kernel, class Visc, class Shift, class Wall, int EVFLAG, int NEWTON_PAIR>
@@ -385,7 +409,8 @@ void PairSPHCast::eval(const Wall &wall)
   double *const f = &atom->f[0][0];    // contiguous nmax x 3
   double *const drho = atom->drho;
   const int nlocal = atom->nlocal;
-  const Particle *part = part_.data();
+  const Position *const pos = pos_.data();
+  const Particle *const part = part_.data();
 
   Kernel W;
   W.set_h(h_global);
@@ -413,97 +438,182 @@ void PairSPHCast::eval(const Wall &wall)
   const int *numneigh = list->numneigh;
   int **firstneigh = list->firstneigh;
 
+  // per-chunk pair buffers (pass 1 -> 2 -> 3)
+  constexpr int CHUNK = 64;
+  alignas(64) int jb[CHUNK];
+  alignas(64) double dxb[CHUNK], dyb[CHUNK], dzb[CHUNK];
+  alignas(64) double fxb[CHUNK], fyb[CHUNK], fzb[CHUNK], dri[CHUNK], drj[CHUNK];
+  alignas(64) double gwi[CHUNK], gwj[CHUNK], dvi[CHUNK], dvj[CHUNK];    // shifting only
+
+#if SPHCAST_AVX512
+  const __m256d vzero = _mm256_setzero_pd(), vcut2 = _mm256_set1_pd(cut2);
+  const __m128i vneighmask = _mm_set1_epi32(NEIGHMASK);
+#endif
+
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     const Particle &pi = part[i];
-    const double xi = pi.x[0], yi = pi.x[1], zi = pi.x[2];
+    const double xi = pos[i].x[0], yi = pos[i].x[1], zi = pos[i].x[2];
     const double vxi = pi.v[0], vyi = pi.v[1], vzi = pi.v[2];
     const double Pi = pi.P, irhoi = pi.irho, mi = pi.m, mui = pi.mu;
+    const double vi = mi * irhoi;    // volume, shifting
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, drhoi = 0.0;
     double gci[4] = {0.0, 0.0, 0.0, 0.0};
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
+#if SPHCAST_AVX512
+    const __m256d wxi = _mm256_set1_pd(xi), wyi = _mm256_set1_pd(yi), wzi = _mm256_set1_pd(zi);
+#endif
 
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      const Particle &pj = part[j];
-      PairGeom g;
-      g.dx[0] = xi - pj.x[0];
-      g.dx[1] = yi - pj.x[1];
-      g.dx[2] = zi - pj.x[2];
-      const double rsq = g.dx[0] * g.dx[0] + g.dx[1] * g.dx[1] + g.dx[2] * g.dx[2];
-      if (rsq >= cut2 || rsq == 0.0) continue;
-      g.r = std::sqrt(rsq);
-      g.F = W.F(g.r);
+    for (int j0 = 0; j0 < jnum; j0 += CHUNK) {
+      const int j1 = std::min(jnum, j0 + CHUNK);
 
-      const double vij[3] = {vxi - pj.v[0], vyi - pj.v[1], vzi - pj.v[2]};
-      const double irr = irhoi * pj.irho;
-      const double mimj = mi * pj.m;
+      // pass 1: compact the indices of the pairs inside the support (0 < r^2 < cut^2;
+      // r^2 is a sum of squares, so > 0 is != 0)
+      int n = 0;
+#if SPHCAST_AVX512
+      // four entries at a time: one 32-byte load per position and a 4x4 transpose
+      // (no gather instructions: they are slow with current microcode)
+      int jj = j0;
+      for (; jj + 4 <= j1; jj += 4) {
+        const __m128i jv = _mm_and_si128(
+            _mm_loadu_si128((const __m128i *) (jlist + jj)), vneighmask);
+        const __m256d a0 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 0)].x);
+        const __m256d a1 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 1)].x);
+        const __m256d a2 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 2)].x);
+        const __m256d a3 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 3)].x);
+        const __m256d t0 = _mm256_unpacklo_pd(a0, a1);    // x0 x1 z0 z1
+        const __m256d t1 = _mm256_unpackhi_pd(a0, a1);    // y0 y1 p0 p1
+        const __m256d t2 = _mm256_unpacklo_pd(a2, a3);    // x2 x3 z2 z3
+        const __m256d t3 = _mm256_unpackhi_pd(a2, a3);    // y2 y3 p2 p3
+        const __m256d X = _mm256_permute2f128_pd(t0, t2, 0x20);
+        const __m256d Y = _mm256_permute2f128_pd(t1, t3, 0x20);
+        const __m256d Z = _mm256_permute2f128_pd(t0, t2, 0x31);
+        const __m256d dx = _mm256_sub_pd(wxi, X);
+        const __m256d dy = _mm256_sub_pd(wyi, Y);
+        const __m256d dz = _mm256_sub_pd(wzi, Z);
+        const __m256d rsq = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+        const __mmask8 keep = _mm256_cmp_pd_mask(rsq, vcut2, _CMP_LT_OQ) &
+            _mm256_cmp_pd_mask(rsq, vzero, _CMP_GT_OQ);
+        _mm_mask_compressstoreu_epi32(jb + n, keep, jv);
+        n += __builtin_popcount((unsigned) keep);
+      }
+      for (; jj < j1; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const double dx = xi - pos[j].x[0];
+        const double dy = yi - pos[j].x[1];
+        const double dz = zi - pos[j].x[2];
+        const double rsq = dx * dx + dy * dy + dz * dz;
+        jb[n] = j;
+        n += (rsq < cut2) & (rsq > 0.0);
+      }
+#else
+      for (int jj = j0; jj < j1; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const double dx = xi - pos[j].x[0];
+        const double dy = yi - pos[j].x[1];
+        const double dz = zi - pos[j].x[2];
+        const double rsq = dx * dx + dy * dy + dz * dz;
+        jb[n] = j;
+        n += (rsq < cut2) & (rsq > 0.0);
+      }
+#endif
 
-      if constexpr (Wall::enabled) {
-        if (pi.kind | pj.kind) {    // fluid-wall pair (wall-wall pairs are excluded)
-          const bool iwall = pi.kind;
-          const Particle &pf = iwall ? pj : pi;
-          const Particle &pw = iwall ? pi : pj;
-          const double s = iwall ? -1.0 : 1.0;    // x_f - x_b = s (x_i - x_j)
-          const double d[3] = {s * g.dx[0], s * g.dx[1], s * g.dx[2]};
-          const double vfb[3] = {s * vij[0], s * vij[1], s * vij[2]};
-          const WallTerms t = wall.terms(visc, d, g.F, vfb, pf.m, pw.m, pf.P, pw.P, pf.mu,
-                                         pw.mu, irr, iwall ? i : j, pf.v);
-          // force on i: +t.f if i is the fluid, -t.f if i is the wall
-          const double fx = s * t.f[0], fy = s * t.f[1], fz = s * t.f[2];
-          fxi += fx;
-          fyi += fy;
-          fzi += fz;
-          if (!iwall) drhoi += t.drho;
-          if (NEWTON_PAIR || j < nlocal) {
-            f[3 * j] -= fx;
-            f[3 * j + 1] -= fy;
-            f[3 * j + 2] -= fz;
-            if (iwall) drho[j] += t.drho;
+      // pass 2: the pair terms, one line per term
+      for (int k = 0; k < n; k++) {
+        const int j = jb[k];
+        const Particle &pj = part[j];
+        PairGeom g;
+        g.dx[0] = xi - pos[j].x[0];
+        g.dx[1] = yi - pos[j].x[1];
+        g.dx[2] = zi - pos[j].x[2];
+        const double rsq = g.dx[0] * g.dx[0] + g.dx[1] * g.dx[1] + g.dx[2] * g.dx[2];
+        g.r = std::sqrt(rsq);
+        g.F = W.F(g.r);
+
+        const double vij[3] = {vxi - pj.v[0], vyi - pj.v[1], vzi - pj.v[2]};
+        const double irr = irhoi * pj.irho;
+        const double mimj = mi * pj.m;
+
+        if constexpr (Shift::enabled || EVFLAG) {
+          dxb[k] = g.dx[0];
+          dyb[k] = g.dx[1];
+          dzb[k] = g.dx[2];
+        }
+        if constexpr (Shift::enabled) {    // grad C and div r, volumes V = m / rho (walls too)
+          const double gw = shift.weight(W.w(g.r)) * g.F;
+          const double divr = -rsq * g.F;
+          const double vj = pj.m * pj.irho;
+          gwi[k] = vj * gw;
+          gwj[k] = vi * gw;
+          dvi[k] = vj * divr;
+          dvj[k] = vi * divr;
+        }
+
+        if constexpr (Wall::enabled) {
+          // fluid-wall pair (wall-wall pairs are excluded): the wall policy's terms instead;
+          // a branch, so instances with walls run pass 2 scalar
+          if (pi.kind | pj.kind) {
+            const bool iwall = pi.kind;
+            const Particle &pf = iwall ? pj : pi;
+            const Particle &pw = iwall ? pi : pj;
+            const double s = iwall ? -1.0 : 1.0;    // x_f - x_b = s (x_i - x_j)
+            const double d[3] = {s * g.dx[0], s * g.dx[1], s * g.dx[2]};
+            const double vfb[3] = {s * vij[0], s * vij[1], s * vij[2]};
+            const double *vf = iwall ? pj.v : pi.v;
+            const WallTerms t = wall.terms(visc, d, g.F, vfb, pf.m, pw.m, pf.P, pw.P, pf.mu,
+                                           pw.mu, irr, iwall ? i : j, vf);
+            // force on i: +t.f if i is the fluid, -t.f if i is the wall
+            fxb[k] = s * t.f[0];
+            fyb[k] = s * t.f[1];
+            fzb[k] = s * t.f[2];
+            dri[k] = iwall ? 0.0 : t.drho;
+            drj[k] = iwall ? t.drho : 0.0;
+            continue;
           }
-          if (EVFLAG)
-            ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, g.dx[0], g.dx[1],
-                         g.dx[2]);
-          continue;
         }
+
+        const double fp = mimj * pressure_factor(g, Pi, pj.P, irr);    // along x_ij
+        double fv = 0.0;                                                 // along v_ij
+        if constexpr (Visc::enabled) fv = mimj * visc.factor(g, mui, pj.mu, irr);
+        fxb[k] = fp * g.dx[0] + fv * vij[0];
+        fyb[k] = fp * g.dx[1] + fv * vij[1];
+        fzb[k] = fp * g.dx[2] + fv * vij[2];
+        const double cont = continuity(g, vij);
+        dri[k] = pj.m * cont;
+        drj[k] = mi * cont;
       }
 
-      const double fp = mimj * pressure_factor(g, Pi, pj.P, irr);    // along x_ij
-      double fv = 0.0;                                                 // along v_ij
-      if constexpr (Visc::enabled) fv = mimj * visc.factor(g, mui, pj.mu, irr);
-      const double fx = fp * g.dx[0] + fv * vij[0];
-      const double fy = fp * g.dx[1] + fv * vij[1];
-      const double fz = fp * g.dx[2] + fv * vij[2];
-      const double cont = continuity(g, vij);
-
-      fxi += fx;
-      fyi += fy;
-      fzi += fz;
-      drhoi += pj.m * cont;
-      if constexpr (Shift::enabled) {    // grad C and div r, volumes V = m / rho
-        const double gw = shift.weight(W.w(g.r)) * g.F;
-        const double divr = -rsq * g.F;
-        const double vj = pj.m * pj.irho, vi = mi * irhoi;
-        gci[0] += vj * gw * g.dx[0];
-        gci[1] += vj * gw * g.dx[1];
-        gci[2] += vj * gw * g.dx[2];
-        gci[3] += vj * divr;
+      // pass 3: sums into i and the scatter to j, in list order
+      for (int k = 0; k < n; k++) {
+        const int j = jb[k];
+        const double fx = fxb[k], fy = fyb[k], fz = fzb[k];
+        fxi += fx;
+        fyi += fy;
+        fzi += fz;
+        drhoi += dri[k];
+        if constexpr (Shift::enabled) {
+          gci[0] += gwi[k] * dxb[k];
+          gci[1] += gwi[k] * dyb[k];
+          gci[2] += gwi[k] * dzb[k];
+          gci[3] += dvi[k];
+          if (NEWTON_PAIR || j < nlocal) {
+            gc[j][0] -= gwj[k] * dxb[k];
+            gc[j][1] -= gwj[k] * dyb[k];
+            gc[j][2] -= gwj[k] * dzb[k];
+            gc[j][3] += dvj[k];
+          }
+        }
         if (NEWTON_PAIR || j < nlocal) {
-          gc[j][0] -= vi * gw * g.dx[0];
-          gc[j][1] -= vi * gw * g.dx[1];
-          gc[j][2] -= vi * gw * g.dx[2];
-          gc[j][3] += vi * divr;
+          f[3 * j] -= fx;
+          f[3 * j + 1] -= fy;
+          f[3 * j + 2] -= fz;
+          drho[j] += drj[k];
         }
+        if (EVFLAG)
+          ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, dxb[k], dyb[k], dzb[k]);
       }
-      if (NEWTON_PAIR || j < nlocal) {
-        f[3 * j] -= fx;
-        f[3 * j + 1] -= fy;
-        f[3 * j + 2] -= fz;
-        drho[j] += mi * cont;
-      }
-      if (EVFLAG) ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, g.dx[0], g.dx[1],
-                               g.dx[2]);
     }
     f[3 * i] += fxi;
     f[3 * i + 1] += fyi;
@@ -526,6 +636,7 @@ double PairSPHCast::memory_usage()
 {
   double bytes = Pair::memory_usage();
   bytes += (double) sizeof(Particle) * part_.capacity();
+  bytes += (double) sizeof(Position) * pos_.capacity();
   bytes += 4.0 * sizeof(double) * nmax_gradc;
   return bytes;
 }

@@ -43,13 +43,20 @@ class PairSPHCast : public Pair {
   int kernel_kind, visc_kind;
   double **hpair;    // h per type pair as given by pair_coeff (checked to be one value)
 
-  // per-particle quantities packed once per step (owned + ghost), one cache line and a
-  // quarter per neighbour instead of six scattered arrays
-  struct Particle {
-    double x[3], v[3];
+  // per-particle quantities packed once per step (owned + ghost) instead of six scattered
+  // arrays: the positions alone (32 bytes, read for every list entry) and the rest in one
+  // cache line (read only for the pairs inside the support)
+  struct alignas(32) Position {
+    double x[3];
+    double pad;
+  };
+  struct alignas(64) Particle {
+    double v[3];
     double P, irho, m, mu;
     int kind;    // 1 for a wall particle of fix sphcast/wall, else 0
+    int pad;
   };
+  std::vector<Position> pos_;
   std::vector<Particle> part_;
 
   void allocate();

@@ -37,15 +37,14 @@ template <int DIM> struct CubicSpline {
     norm = s * ipow_h<DIM>(ih);
     dnorm = norm * ih;
   }
+  // both pieces are evaluated and one is selected, so that the pair loop vectorises
   double w(double r) const
   {
     const double q = r * ih;
-    if (q < 1.0) return norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
-    if (q < 2.0) {
-      const double t = 2.0 - q;
-      return norm * 0.25 * t * t * t;
-    }
-    return 0.0;
+    const double t = 2.0 - q;
+    const double inner = norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+    const double outer = norm * 0.25 * t * t * t;
+    return q < 1.0 ? inner : (q < 2.0 ? outer : 0.0);
   }
   // dW/dr (<= 0)
   double dwdr(double r) const
@@ -62,9 +61,10 @@ template <int DIM> struct CubicSpline {
   double F(double r) const
   {
     const double q = r * ih;
-    if (q < 1.0) return dnorm * ih * (-3.0 + 2.25 * q);
     const double t = 2.0 - q;
-    return -dnorm * 0.75 * t * t / r;
+    const double inner = dnorm * ih * (-3.0 + 2.25 * q);
+    const double outer = -dnorm * 0.75 * t * t / r;    // not used (inf) at r = 0
+    return q < 1.0 ? inner : outer;
   }
 };
 
@@ -81,13 +81,14 @@ template <int DIM> struct WendlandC2 {
   double w(double r) const
   {
     const double q = r * ih;
-    if (q >= 2.0) return 0.0;
     const double t = 1.0 - 0.5 * q;
-    if constexpr (DIM == 1) return norm * t * t * t * (1.5 * q + 1.0);
+    double v;
+    if constexpr (DIM == 1) v = norm * t * t * t * (1.5 * q + 1.0);
     else {
       const double t2 = t * t;
-      return norm * t2 * t2 * (2.0 * q + 1.0);
+      v = norm * t2 * t2 * (2.0 * q + 1.0);
     }
+    return q >= 2.0 ? 0.0 : v;    // a select, so that the pair loop vectorises
   }
   double dwdr(double r) const
   {

@@ -14,6 +14,13 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("-var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
     r.add_argument("-log", default="log.lammps")
     sub.add_parser("plugin-dir", help="print the folder holding sphcastplugin.so")
+    from .mould import add_parser as _add_mould
+
+    _add_mould(sub)
+    ps = sub.add_parser("plate-stl", help="write the bottom-gated plate cavity (STL, metres)")
+    ps.add_argument("-o", "--output", default="plate.stl")
+    ps.add_argument("--dim", nargs=2, action="append", default=[], metavar=("NAME", "MM"),
+                    help="override a named dimension in mm (see sphcast.plate.DEFAULTS)")
     a = p.parse_args(argv)
     if a.cmd == "plugin-dir":
         from . import plugin_dir
@@ -24,6 +31,20 @@ def main(argv: list[str] | None = None) -> int:
         from .run import run_deck
 
         return run_deck(a.deck, dict(a.var), log=a.log)
+    if a.cmd == "mould":
+        from .mould import main as mould_main
+
+        return mould_main(a)
+    if a.cmd == "plate-stl":
+        from .plate import write_plate_stl
+
+        try:
+            dims = {k: float(v) for k, v in a.dim}
+            write_plate_stl(a.output, **dims)
+        except (ValueError, OSError) as e:
+            print(f"sphcast plate-stl: error: {e}", file=sys.stderr)
+            return 1
+        return 0
     return 1
 
 
