@@ -41,7 +41,8 @@ static const char *const LIMIT_NAME[3] = {"CFL (acoustic) limit C h/(c0+|v|)",
 /* ---------------------------------------------------------------------- */
 
 FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), rho_half(nullptr), adaptive(0), c_cfl(0.25), c_force(0.25),
+    Fix(lmp, narg, arg), rho_half(nullptr), rho_star(nullptr), have_state(0), comm_rho(0),
+    adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
     shift_surface(0.0), pair(nullptr), vec_step(-1)
@@ -51,7 +52,9 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   size_vector = 3;
   global_freq = 1;
   extvector = 0;
-  comm_forward = 3;
+  comm_forward = 4;
+  restart_global = 1;
+  restart_peratom = 1;
 
   int iarg = 3;
   while (iarg < narg) {
@@ -108,15 +111,20 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
 
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
-  for (int i = 0; i < atom->nlocal; i++) rho_half[i] = atom->rho[i];
+  atom->add_callback(Atom::RESTART);
+  for (int i = 0; i < atom->nlocal; i++) rho_half[i] = rho_star[i] = atom->rho[i];
 }
 
 /* ---------------------------------------------------------------------- */
 
 FixSPHCastIntegrate::~FixSPHCastIntegrate()
 {
-  if (modify->get_fix_by_id(id)) atom->delete_callback(id, Atom::GROW);
+  if (modify->get_fix_by_id(id)) {
+    atom->delete_callback(id, Atom::GROW);
+    atom->delete_callback(id, Atom::RESTART);
+  }
   memory->destroy(rho_half);
+  memory->destroy(rho_star);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -178,19 +186,42 @@ void FixSPHCastIntegrate::setup_pre_force(int)
 {
   double **v = atom->v;
   double **vest = atom->vest;
+  double *rho = atom->rho;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) {
-      vest[i][0] = v[i][0];
-      vest[i][1] = v[i][1];
-      vest[i][2] = v[i][2];
-    }
-  comm->forward_comm(this);
+  if (!have_state) {
+    // first run: the deck's velocities are the force-time velocities
+    for (int i = 0; i < nlocal; i++)
+      if (mask[i] & groupbit) {
+        vest[i][0] = v[i][0];
+        vest[i][1] = v[i][1];
+        vest[i][2] = v[i][2];
+      }
+    comm_rho = 0;
+    comm->forward_comm(this, 3);
+  } else {
+    // a continued run (or a restart): recompute the very forces of the last step, with the
+    // predictors vest and rho* they were computed with, so that the run continues exactly
+    for (int i = 0; i < nlocal; i++)
+      if (mask[i] & groupbit) {
+        rho_half[i] = rho[i];    // the synchronised density, put back in setup()
+        rho[i] = rho_star[i];
+      }
+    comm_rho = 1;
+    comm->forward_comm(this, 4);
+  }
 }
 
 void FixSPHCastIntegrate::setup(int)
 {
+  if (have_state) {
+    double *rho = atom->rho;
+    const int *mask = atom->mask;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (mask[i] & groupbit) rho[i] = rho_half[i];
+    comm_rho = 1;
+    comm->forward_comm(this, 4);
+  }
   if (adaptive) end_of_step();
 }
 
@@ -220,7 +251,7 @@ void FixSPHCastIntegrate::initial_integrate(int)
     vest[i][1] = v[i][1] + dtfm * f[i][1];
     vest[i][2] = v[i][2] + dtfm * f[i][2];
     rho_half[i] = rho[i] + dtf * drho[i];
-    rho[i] = rho_half[i] + dtf * drho[i];
+    rho[i] = rho_star[i] = rho_half[i] + dtf * drho[i];
     x[i][0] += dtv * v[i][0];
     x[i][1] += dtv * v[i][1];
     x[i][2] += dtv * v[i][2];
@@ -249,6 +280,7 @@ void FixSPHCastIntegrate::final_integrate()
     v[i][2] += dtfm * f[i][2];
     rho[i] = rho_half[i] + dtf * drho[i];
   }
+  have_state = 1;
   if (shift_on) shift_positions();
 }
 
@@ -413,23 +445,64 @@ double FixSPHCastIntegrate::compute_vector(int n)
 void FixSPHCastIntegrate::grow_arrays(int nmax)
 {
   memory->grow(rho_half, nmax, "sphcast/integrate:rho_half");
+  memory->grow(rho_star, nmax, "sphcast/integrate:rho_star");
 }
 
 void FixSPHCastIntegrate::copy_arrays(int i, int j, int)
 {
   rho_half[j] = rho_half[i];
+  rho_star[j] = rho_star[i];
 }
 
 int FixSPHCastIntegrate::pack_exchange(int i, double *buf)
 {
   buf[0] = rho_half[i];
-  return 1;
+  buf[1] = rho_star[i];
+  return 2;
 }
 
 int FixSPHCastIntegrate::unpack_exchange(int nlocal, double *buf)
 {
   rho_half[nlocal] = buf[0];
-  return 1;
+  rho_star[nlocal] = buf[1];
+  return 2;
+}
+
+/* ----------------------------------------------------------------------
+   restart: the flag that a step was taken (global) and rho* (per atom); vest is part of
+   atom_style sph's own restart data
+------------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::write_restart(FILE *fp)
+{
+  if (comm->me == 0) {
+    double list[1] = {(double) have_state};
+    int size = sizeof(list);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), 1, fp);
+  }
+}
+
+void FixSPHCastIntegrate::restart(char *buf)
+{
+  auto *list = (double *) buf;
+  have_state = (int) list[0];
+}
+
+int FixSPHCastIntegrate::pack_restart(int i, double *buf)
+{
+  buf[0] = 2;
+  buf[1] = rho_star[i];
+  return 2;
+}
+
+void FixSPHCastIntegrate::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
+  m++;
+  rho_star[nlocal] = extra[nlocal][m];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -437,12 +510,14 @@ int FixSPHCastIntegrate::unpack_exchange(int nlocal, double *buf)
 int FixSPHCastIntegrate::pack_forward_comm(int n, int *list, double *buf, int, int *)
 {
   double **vest = atom->vest;
+  const double *rho = atom->rho;
   int m = 0;
   for (int k = 0; k < n; k++) {
     const int j = list[k];
     buf[m++] = vest[j][0];
     buf[m++] = vest[j][1];
     buf[m++] = vest[j][2];
+    if (comm_rho) buf[m++] = rho[j];
   }
   return m;
 }
@@ -450,15 +525,17 @@ int FixSPHCastIntegrate::pack_forward_comm(int n, int *list, double *buf, int, i
 void FixSPHCastIntegrate::unpack_forward_comm(int n, int first, double *buf)
 {
   double **vest = atom->vest;
+  double *rho = atom->rho;
   int m = 0;
   for (int i = first; i < first + n; i++) {
     vest[i][0] = buf[m++];
     vest[i][1] = buf[m++];
     vest[i][2] = buf[m++];
+    if (comm_rho) rho[i] = buf[m++];
   }
 }
 
 double FixSPHCastIntegrate::memory_usage()
 {
-  return (double) atom->nmax * sizeof(double);
+  return 2.0 * atom->nmax * sizeof(double);
 }

@@ -34,9 +34,19 @@ class FixSPHCastIntegrate : public Fix {
   double memory_usage() override;
   void *extract(const char *, int &) override;
 
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override { return 2; }
+  int maxsize_restart() override { return 2; }
+
  protected:
   double dtv, dtf;
   double *rho_half;    // rho(t + dt/2) between the two kicks (migrates with the atom)
+  double *rho_star;    // the density predictor the last forces were computed with
+  int have_state;      // 1 once a step was taken: setup then recomputes those same forces
+  int comm_rho;        // forward comm of rho as well as vest
 
   // adaptive step
   int adaptive;

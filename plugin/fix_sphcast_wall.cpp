@@ -49,8 +49,8 @@ enum { COMM_NORMALS = 0, COMM_STATE = 1 };
 
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
-    normal(nullptr), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
-    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), list_built(-1)
+    normal(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
+    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1)
 {
   const std::string cmd = "Fix sphcast/wall";
   if (narg < 4) utils::missing_cmd_args(FLERR, "fix sphcast/wall", error);
@@ -62,6 +62,8 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   if (fluidbit == groupbit)
     error->all(FLERR, "Fix sphcast/wall: the fluid group {} is the wall group", arg[3]);
   vwall[0] = vwall[1] = vwall[2] = 0.0;
+  glast[0] = glast[1] = glast[2] = 0.0;
+  restart_global = 1;
 
   int iarg = 4;
   while (iarg < narg) {
@@ -108,7 +110,6 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   peratom_freq = 1;
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
-  for (int i = 0; i < atom->nmax; i++) normal[i][0] = normal[i][1] = normal[i][2] = 0.0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -178,7 +179,9 @@ void FixSPHCastWall::setup_pre_force(int vflag)
     normals_ready = 1;
   }
   list_built = -1;
+  in_setup = 1;
   pre_force(vflag);
+  in_setup = 0;
 }
 
 /* ----------------------------------------------------------------------
@@ -246,12 +249,21 @@ template <class Kernel> void FixSPHCastWall::interpolate()
 
   Kernel W;
   W.set_h(pair->h_global);
-  // fix gravity's acceleration; with a variable magnitude it is set in its post_force, so
-  // before the first force call it may not be set yet: then no Taylor term for that call
+  // g of fix gravity (its gvec, set by its post_force: during a run it holds the value of
+  // the previous step). At setup it may not be set yet (a variable magnitude is evaluated
+  // in post_force only), so setup uses the g of the last force call when there was one -- a
+  // continued run or a restart then recomputes exactly the forces of the last step -- and
+  // no Taylor term for the very first force call of a simulation.
   double g[3] = {0.0, 0.0, 0.0};
-  if (gvec && std::isfinite(gvec[0]) && std::isfinite(gvec[1]) && std::isfinite(gvec[2]) &&
-      std::fabs(gvec[0]) + std::fabs(gvec[1]) + std::fabs(gvec[2]) < 1.0e30)
+  if (in_setup) {
+    if (have_g)
+      for (int k = 0; k < 3; k++) g[k] = glast[k];
+  } else if (gvec)
     for (int k = 0; k < 3; k++) g[k] = gvec[k];
+  if (!in_setup) {
+    for (int k = 0; k < 3; k++) glast[k] = g[k];
+    have_g = 1;
+  }
 
   const int nclear = newton ? nall : nlocal;
   for (int i = 0; i < nclear; i++)
@@ -509,6 +521,27 @@ void *FixSPHCastWall::extract(const char *str, int &dim)
   return nullptr;
 }
 
+/* ----------------------------------------------------------------------
+   restart: the g of the last force call (normals are recomputed or re-read at setup)
+------------------------------------------------------------------------- */
+
+void FixSPHCastWall::write_restart(FILE *fp)
+{
+  if (comm->me == 0) {
+    double list[4] = {(double) have_g, glast[0], glast[1], glast[2]};
+    int size = sizeof(list);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), 4, fp);
+  }
+}
+
+void FixSPHCastWall::restart(char *buf)
+{
+  auto *list = (double *) buf;
+  have_g = (int) list[0];
+  for (int k = 0; k < 3; k++) glast[k] = list[1 + k];
+}
+
 /* ---------------------------------------------------------------------- */
 
 void FixSPHCastWall::grow_step_arrays()
@@ -525,7 +558,10 @@ void FixSPHCastWall::grow_step_arrays()
 
 void FixSPHCastWall::grow_arrays(int nmax)
 {
+  const int old = nmax_normal;
   memory->grow(normal, nmax, 3, "sphcast/wall:normal");
+  for (int i = old; i < nmax; i++) normal[i][0] = normal[i][1] = normal[i][2] = 0.0;
+  nmax_normal = nmax;
   array_atom = normal;
 }
 

@@ -22,6 +22,8 @@ class FixSPHCastWall : public Fix {
   void pre_force(int) override;
   void initial_integrate(int) override;
   void *extract(const char *, int &) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
 
   void grow_arrays(int) override;
   void copy_arrays(int, int, int) override;
@@ -44,6 +46,7 @@ class FixSPHCastWall : public Fix {
   int moving;
 
   double **normal;     // per-atom unit normal into the fluid (owned: migrates; ghosts: comm)
+  int nmax_normal;
   double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3)
   double **vtilde;     // velocity used for the wall in the viscous term (no-slip)
   int nmax_step;
@@ -52,6 +55,8 @@ class FixSPHCastWall : public Fix {
 
   class PairSPHCast *pair;
   double *gvec;    // acceleration of fix gravity (nullptr: none)
+  double glast[3];    // g used at the last force call (setup recomputes those forces)
+  int have_g, in_setup;
   bigint list_built;
   std::vector<int> pw_, pf_;    // wall-fluid pairs of the pair's half list (wall, fluid)
 

@@ -1,0 +1,99 @@
+"""Nothing lost: a run split in two, or continued from write_restart / read_restart, gives
+the same trajectory as one run (fix sphcast/integrate stores the force-time predictors)."""
+
+import numpy as np
+import pytest
+
+from conftest import DECKS, INPUTS, gather, lmp
+
+DECK = DECKS / "in.random_block"
+TAIL = [  # what a deck re-specifies after read_restart (pair styles carry no restart info)
+    "pair_style sphcast kernel wendland viscosity laminar",
+    "pair_coeff * * 1000.0 10.0 0.05 0.0013",
+    "neighbor 0.0003 bin", "neigh_modify every 1 delay 0 check yes",
+]
+
+
+def state(l):
+    return [gather(l, "x", 3), gather(l, "v", 3), gather(l, "rho", 1)]
+
+
+def close(a, b, tol=1e-12):
+    for p, q in zip(a, b):
+        assert np.abs(p - q).max() <= tol * max(np.abs(p).max(), 1e-30)
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_split_run_equals_one_run(adaptive):
+    fix = "fix int all sphcast/integrate" + (" dt/cfl 0.25" if adaptive else "")
+    runs = []
+    for split in ([200], [100, 100]):
+        l = lmp({"dim": 2, "n": 14})
+        l.file(str(DECK))
+        l.command("unfix int")
+        l.command(fix)
+        for n in split:
+            l.command(f"run {n}")
+        runs.append(state(l) + [np.array([l.get_thermo("time")])])
+        l.close()
+    close(runs[0], runs[1])
+
+
+def test_restart_continues_exactly(tmp_path):
+    fix = "fix int all sphcast/integrate dt/cfl 0.25"
+    l = lmp({"dim": 2, "n": 14})
+    l.file(str(DECK))
+    l.command("unfix int")
+    l.command(fix)
+    l.command("run 200")
+    ref = state(l) + [np.array([l.get_thermo("time")])]
+    l.close()
+
+    rf = str(tmp_path / "half.restart")
+    l = lmp({"dim": 2, "n": 14})
+    l.file(str(DECK))
+    l.command("unfix int")
+    l.command(fix)
+    l.command("run 100")
+    l.command(f"write_restart {rf}")
+    l.close()
+
+    l = lmp()
+    l.command(f"read_restart {rf}")
+    for c in TAIL + [fix]:
+        l.command(c)
+    l.command("run 100")
+    got = state(l) + [np.array([l.get_thermo("time")])]
+    l.close()
+    close(ref, got)
+
+
+def test_restart_with_walls_continues_exactly(tmp_path):
+    """Hydrostatic tank with fix sphcast/wall: 40 steps straight vs 20 + restart + 20."""
+    deck = INPUTS / "hydrostatic" / "in.hydrostatic"
+    v = {"ndx": 12, "steps": 40, "model": "adami"}
+    l = lmp(v)
+    l.file(str(deck))
+    ref = state(l)
+    l.close()
+
+    rf = str(tmp_path / "tank.restart")
+    l = lmp(dict(v, steps=20))
+    l.file(str(deck))
+    l.command(f"write_restart {rf}")
+    l.close()
+    dx = 0.9 / 12
+    l = lmp()
+    l.command(f"read_restart {rf}")
+    # the deck passes c0 and h through ${...}, i.e. printed with %.15g: the same values here
+    c0, h = f"{10 * 0.9 ** 0.5:.15g}", f"{1.2 * dx:.15g}"
+    for c in [f"pair_style sphcast kernel cubic", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
+              f"neighbor {0.3 * dx} bin", "neigh_modify every 1 delay 0 check yes exclude group wall wall",
+              "variable gmag equal \"(time<1.0)*0.5*(sin((time-0.5)*PI)+1.0) + (time>=1.0)\"",
+              "fix grav water gravity v_gmag vector 0 -1 0",
+              "fix int water sphcast/integrate dt/cfl 0.25",
+              "fix wall wall sphcast/wall water model adami", "run 20"]:
+        l.command(c)
+    got = state(l)
+    l.close()
+    close(ref, got, tol=1e-11)
