@@ -169,4 +169,5 @@ def hydrostatic(model: str = "adami", dim: int = 2, ndx: int = 45, tend: float =
     vmax = float(np.sqrt((v[fl] ** 2).sum(1)).max() / math.sqrt(g * H))
     inside = int(((x[fl, 0] < 0) | (x[fl, 0] > 2.0) | (y[fl] < 0)).sum())
     return {"model": model, "dim": dim, "ndx": ndx, "rms_p": rms, "vmax": vmax,
-            "inside": inside, "wall_s": wall, "n_fluid": int(fl.sum()), **vars}
+            "inside": inside, "wall_s": wall, "n_fluid": int(fl.sum()),
+            "y": y[fl], "p": P[fl], "x": x[fl, 0], **vars}

@@ -61,10 +61,20 @@ def main(argv=None) -> int:
     if "hydro" not in skip:
         rows = []
         plt.figure(figsize=(6, 4))
-        for model in ("adami", "paper"):
+        for model, mk in (("adami", "."), ("paper", "x")):
             r = hydrostatic(model, dim=2, ndx=45, tend=5.0)
             print("hydro", model, r["rms_p"], r["vmax"], flush=True)
             rows.append({k: r[k] for k in ("model", "rms_p", "vmax", "inside", "wall_s", "n_fluid")})
+            plt.plot(r["p"] / 0.9, r["y"] / 0.9, mk, ms=2, alpha=0.4, label=f"sphcast/wall {model}")
+        yy = np.linspace(0, 1, 11)
+        plt.plot(1 - yy, yy, "k-", label="rho0 g (H - y)")
+        plt.xlabel("p / (rho0 g H)")
+        plt.ylabel("y / H")
+        plt.legend(fontsize=8)
+        plt.title("hydrostatic tank, dx = H/45, t = 5")
+        plt.tight_layout()
+        plt.savefig(fig / "hydrostatic_pressure.png", dpi=90)
+        plt.close("all")
         results["hydrostatic"] = rows
 
     if "dambreak" not in skip:
@@ -142,7 +152,9 @@ def write_markdown(res: dict, path: Path) -> None:
               "(continuity only while approaching) pumps the density up at a wall at rest and blows",
               "the tank apart; `continuity normal` is therefore the default of `model paper`.",
               "With the Wendland kernel at h = 1.2 dx the profile is 4 % too steep: its lattice",
-              "gradient normalisation (sum V x^2 F) is 0.964 in 2D; the cubic spline's is 0.991.", ""]
+              "gradient normalisation (sum V x^2 F) is 0.964 in 2D; the cubic spline's is 0.991.", "",
+              "![hydrostatic pressure](figures/hydrostatic_pressure.png)", "",
+              "Figure: `python -m sphcast.validate --skip tg,dambreak` (docs/figures/hydrostatic_pressure.png).", ""]
     if "dambreak" in res:
         L += ["## Martin & Moyce dam break, 2D, n^2 = 2", "",
               "Deck: `inputs/dambreak/in.dambreak` (sphcast: Wendland, h = 1.3 dx, CFL 0.25, c0 = 10",
