@@ -326,6 +326,15 @@ void *FixSPHCastIntegrate::extract(const char *str, int &dim)
   dim = 0;
   if (strcmp(str, "shift/on") == 0) return (void *) &shift_on;
   if (strcmp(str, "shift/dx") == 0) return (void *) &shift_dx;
+  // per atom: a fix that creates atoms between the two half steps sets them (fix sphcast/inlet)
+  if (strcmp(str, "rho_half") == 0) {
+    dim = 1;
+    return (void *) rho_half;
+  }
+  if (strcmp(str, "rho_star") == 0) {
+    dim = 1;
+    return (void *) rho_star;
+  }
   return nullptr;
 }
 

@@ -6,6 +6,7 @@
 
 #include "lammps.h"
 
+#include "fix_sphcast_inlet.h"
 #include "fix_sphcast_integrate.h"
 #include "fix_sphcast_wall.h"
 #include "pair_sphcast.h"
@@ -20,6 +21,11 @@ static Pair *pair_sphcast_creator(LAMMPS *lmp)
 static Fix *fix_sphcast_integrate_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSPHCastIntegrate(lmp, argc, argv);
+}
+
+static Fix *fix_sphcast_inlet_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSPHCastInlet(lmp, argc, argv);
 }
 
 static Fix *fix_sphcast_wall_creator(LAMMPS *lmp, int argc, char **argv)
@@ -52,5 +58,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "sphcast/wall";
   plugin.info = "sphcast: dummy-particle wall with CSPM pressure (paper or Adami model)";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_wall_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.name = "sphcast/inlet";
+  plugin.info = "sphcast: inlet patch injecting particles at a velocity or flow rate";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_inlet_creator;
   (*reg)(&plugin, lmp);
 }

@@ -1,0 +1,400 @@
+/* ----------------------------------------------------------------------
+   sphcast: fix sphcast/inlet
+
+   Injects particles of one type through a patch (rectangle or disc) in a plane, e.g. the
+   top of a sprue. The patch carries a square lattice of N points, spacing dx, at the
+   offsets (i + 1/2) dx around the centre; one layer of N particles enters per
+     T = N dx^3 / Q        (flow Q)        or        T = dx / V        (velocity V),
+   with the velocity V = Q / (N dx^2) along the inflow normal n. Layer k (k = 1, 2, ...) is
+   due at t_k = t0 + k T and enters at the patch plane; a layer created later, at step time
+   t > t_k, is placed at C + n V (t - t_k), where it would have been had it entered at t_k.
+   So the layers are exactly dx apart along n and the injected volume is N dx^3 floor(Q t/
+   (N dx^3)): Q t within one layer, the mass exactly count * m.
+
+   The particles are created with the library call lammps_create_atoms() (atom_vec.h is not
+   among the installed headers), from pre_exchange() on a step the fix has asked LAMMPS to
+   re-neighbour (next_reneighbor, set one step ahead in end_of_step()), like fix deposit.
+   The call is collective: every rank passes the same list and keeps the atoms inside its
+   subdomain; LAMMPS assigns new unique IDs and updates natoms and the atom map.
+------------------------------------------------------------------------- */
+
+#include "fix_sphcast_inlet.h"
+
+#include "sphcast_parse.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "library.h"
+#include "modify.h"
+#include "pair.h"
+#include "update.h"
+#include "utils.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+enum { SHAPE_RECT = 0, SHAPE_DISC = 1 };
+
+static constexpr double LAYER_TOL = 1.0e-9;    // relative tolerance of the layer schedule
+
+/* ---------------------------------------------------------------------- */
+
+FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), itype(0), dx(0.0), shape(SHAPE_RECT), size1(0.0), size2(0.0),
+    flow_mode(0), vel(0.0), flow(0.0), until_volume(-1.0), until_time(-1.0), rho_in(-1.0),
+    rho_given(0), t_layer(0.0), max_layers(-1), t0(0.0), layers_done(0), ninjected(0),
+    mass_injected(0.0), warned_lost(0)
+{
+  const std::string cmd = "Fix sphcast/inlet";
+  if (narg < 15) utils::missing_cmd_args(FLERR, "fix sphcast/inlet", error);
+  if (!atom->rho_flag || !atom->vest_flag)
+    error->all(FLERR, "Fix sphcast/inlet requires atom_style sph (rho, drho, vest)");
+  if (domain->dimension != 3)
+    error->all(FLERR, "Fix sphcast/inlet: dimension {} is not supported (3d only)",
+               domain->dimension);
+
+  // TYPE dx DX shape rect|disc CX CY CZ NX NY NZ SIZE1 [SIZE2]
+  if (!utils::is_integer(arg[3]))
+    error->all(FLERR, "{}: atom type {} is not an integer", cmd, arg[3]);
+  itype = std::stoi(arg[3]);
+  if (itype < 1 || itype > atom->ntypes)
+    error->all(FLERR, "{}: atom type {} is not within 1-{}", cmd, arg[3], atom->ntypes);
+  if (strcmp(arg[4], "dx") != 0) error->all(FLERR, "{}: expected dx, not {}", cmd, arg[4]);
+  dx = sphcast::parse_number(error, cmd, "dx", arg[5]);
+  if (!(dx > 0.0)) error->all(FLERR, "{}: dx {} must be > 0", cmd, arg[5]);
+  if (strcmp(arg[6], "shape") != 0) error->all(FLERR, "{}: expected shape, not {}", cmd, arg[6]);
+  if (strcmp(arg[7], "rect") == 0) shape = SHAPE_RECT;
+  else if (strcmp(arg[7], "disc") == 0) shape = SHAPE_DISC;
+  else error->all(FLERR, "{}: unknown shape {} (rect or disc)", cmd, arg[7]);
+  const char *cname[3] = {"CX", "CY", "CZ"}, *nname[3] = {"NX", "NY", "NZ"};
+  for (int k = 0; k < 3; k++) {
+    centre[k] = sphcast::parse_number(error, cmd, cname[k], arg[8 + k]);
+    nrm[k] = sphcast::parse_number(error, cmd, nname[k], arg[11 + k]);
+  }
+  const double nn = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+  if (!(nn > 0.0))
+    error->all(FLERR, "{}: normal {} {} {} is the zero vector", cmd, arg[11], arg[12], arg[13]);
+  for (int k = 0; k < 3; k++) nrm[k] /= nn;
+  size1 = sphcast::parse_number(error, cmd, shape == SHAPE_RECT ? "SIZE1" : "diameter", arg[14]);
+  if (!(size1 > 0.0)) error->all(FLERR, "{}: size {} must be > 0", cmd, arg[14]);
+  int iarg = 15;
+  if (shape == SHAPE_RECT) {
+    if (narg < 16) utils::missing_cmd_args(FLERR, "fix sphcast/inlet shape rect", error);
+    size2 = sphcast::parse_number(error, cmd, "SIZE2", arg[15]);
+    if (!(size2 > 0.0)) error->all(FLERR, "{}: size {} must be > 0", cmd, arg[15]);
+    iarg = 16;
+  }
+
+  for (int k = 0; k < 3; k++)
+    if (centre[k] < domain->boxlo[k] || centre[k] > domain->boxhi[k])
+      error->all(FLERR, "{}: inlet outside the box: centre {} {} {} ({} = {} not in {} {})", cmd,
+                 arg[8], arg[9], arg[10], cname[k], arg[8 + k], domain->boxlo[k],
+                 domain->boxhi[k]);
+
+  int have_vel = 0, have_flow = 0;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (key != "velocity" && key != "flow" && key != "until/volume" && key != "until/time" &&
+        key != "rho")
+      error->all(FLERR, "{}: unknown keyword {}", cmd, key);
+    if (iarg + 1 >= narg) error->all(FLERR, "{}: keyword {} needs a value", cmd, key);
+    const char *val = arg[iarg + 1];
+    const double x = sphcast::parse_number(error, cmd, key, val);
+    if (!(x > 0.0)) error->all(FLERR, "{}: {} {} must be > 0", cmd, key, val);
+    if (key == "velocity") {
+      have_vel = 1;
+      vel = x;
+    } else if (key == "flow") {
+      have_flow = 1;
+      flow = x;
+    } else if (key == "until/volume") {
+      until_volume = x;
+    } else if (key == "until/time") {
+      until_time = x;
+    } else if (key == "rho") {
+      rho_given = 1;
+      rho_in = x;
+    }
+    iarg += 2;
+  }
+  if (have_vel && have_flow)
+    error->all(FLERR, "{}: velocity and flow exclude each other (give one)", cmd);
+  if (!have_vel && !have_flow) error->all(FLERR, "{}: needs velocity V or flow Q", cmd);
+  flow_mode = have_flow;
+
+  // in-plane axes: for a normal along a box axis the other two axes in index order
+  int axis = -1;
+  for (int k = 0; k < 3; k++)
+    if (nrm[(k + 1) % 3] == 0.0 && nrm[(k + 2) % 3] == 0.0) axis = k;
+  if (axis >= 0) {
+    const int a = axis == 0 ? 1 : 0, b = axis == 2 ? 1 : 2;
+    for (int k = 0; k < 3; k++) {
+      t1[k] = k == a ? 1.0 : 0.0;
+      t2[k] = k == b ? 1.0 : 0.0;
+    }
+  } else {
+    if (shape == SHAPE_RECT)
+      error->all(FLERR, "{}: shape rect needs a normal along a box axis, not {} {} {}", cmd,
+                 arg[11], arg[12], arg[13]);
+    int e = 0;
+    for (int k = 1; k < 3; k++)
+      if (std::fabs(nrm[k]) < std::fabs(nrm[e])) e = k;
+    double u[3] = {0.0, 0.0, 0.0};
+    u[e] = 1.0;
+    const double un = u[0] * nrm[0] + u[1] * nrm[1] + u[2] * nrm[2];
+    for (int k = 0; k < 3; k++) u[k] -= un * nrm[k];
+    const double ul = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    for (int k = 0; k < 3; k++) t1[k] = u[k] / ul;
+    t2[0] = nrm[1] * t1[2] - nrm[2] * t1[1];
+    t2[1] = nrm[2] * t1[0] - nrm[0] * t1[2];
+    t2[2] = nrm[0] * t1[1] - nrm[1] * t1[0];
+  }
+
+  // the patch lattice: (s1, s2) offsets from the centre
+  if (shape == SHAPE_RECT) {
+    const int n1 = (int) std::floor(size1 / dx + LAYER_TOL);
+    const int n2 = (int) std::floor(size2 / dx + LAYER_TOL);
+    if (n1 < 1 || n2 < 1)
+      error->all(FLERR, "{}: rect {} x {} holds no lattice point of dx {}", cmd, arg[14], arg[15],
+                 arg[5]);
+    for (int i = 0; i < n1; i++)
+      for (int j = 0; j < n2; j++) {
+        patch.push_back((i - 0.5 * (n1 - 1)) * dx);
+        patch.push_back((j - 0.5 * (n2 - 1)) * dx);
+      }
+  } else {
+    const double r = 0.5 * size1;
+    const int m = (int) std::ceil(r / dx) + 1;
+    for (int i = -m; i < m; i++)
+      for (int j = -m; j < m; j++) {
+        const double s1 = (i + 0.5) * dx, s2 = (j + 0.5) * dx;
+        if (s1 * s1 + s2 * s2 <= r * r * (1.0 + LAYER_TOL)) {
+          patch.push_back(s1);
+          patch.push_back(s2);
+        }
+      }
+    if (patch.empty())
+      error->all(FLERR, "{}: disc of diameter {} holds no lattice point of dx {}", cmd, arg[14],
+                 arg[5]);
+  }
+  const double nlayer = 0.5 * patch.size();
+  const double vlayer = nlayer * dx * dx * dx;
+  if (flow_mode) vel = flow / (nlayer * dx * dx);
+  else flow = vel * nlayer * dx * dx;
+  t_layer = vlayer / flow;
+
+  if (until_volume > 0.0) max_layers = (bigint) std::floor(until_volume / vlayer + LAYER_TOL);
+  if (until_time > 0.0) {
+    const bigint m = (bigint) std::floor(until_time / t_layer + LAYER_TOL);
+    max_layers = max_layers < 0 ? m : std::min(max_layers, m);
+  }
+
+  t0 = current_time();
+
+  force_reneighbor = 1;
+  next_reneighbor = -1;
+  nevery = 1;
+  restart_global = 1;
+  vector_flag = 1;
+  size_vector = 4;
+  global_freq = 1;
+  extvector = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixSPHCastInlet::setmask()
+{
+  return PRE_EXCHANGE | END_OF_STEP;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastInlet::init()
+{
+  if (!rho_given) {
+    Pair *pair = force->pair_match("^sphcast", 0);
+    if (!pair)
+      error->all(FLERR, "Fix sphcast/inlet requires pair_style sphcast (for rho0 of type {}) "
+                        "or the keyword rho", itype);
+    int dim;
+    auto rho0 = (double *) pair->extract("rho0", dim);
+    if (!rho0) error->all(FLERR, "Fix sphcast/inlet: pair sphcast does not provide rho0");
+    rho_in = rho0[itype];
+    if (!(rho_in > 0.0))
+      error->all(FLERR, "Fix sphcast/inlet: rho0 of type {} is not set (pair_coeff)", itype);
+  }
+  if (atom->rmass_flag)
+    error->all(FLERR, "Fix sphcast/inlet needs per-type masses (atom_style sph), not rmass");
+  if (!atom->mass_setflag || !atom->mass_setflag[itype])
+    error->all(FLERR, "Fix sphcast/inlet: mass of type {} is not set", itype);
+  if (atom->tag_enable == 0) error->all(FLERR, "Fix sphcast/inlet needs atom IDs");
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixSPHCastInlet::current_time() const
+{
+  return update->atime + (double) (update->ntimestep - update->atimestep) * update->dt;
+}
+
+// number of layers due at time t and not yet injected
+bigint FixSPHCastInlet::layers_due(double t) const
+{
+  bigint k = (bigint) std::floor((t - t0) / t_layer + LAYER_TOL);
+  if (max_layers >= 0 && k > max_layers) k = max_layers;
+  return k - layers_done;
+}
+
+// ask for a re-neighbouring on the next step when a layer will be due then
+void FixSPHCastInlet::schedule_next()
+{
+  if (layers_due(current_time() + update->dt) > 0) next_reneighbor = update->ntimestep + 1;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastInlet::setup_pre_exchange()
+{
+  inject();    // layers due at the start of the run (a restart, a run after a run)
+  schedule_next();
+}
+
+void FixSPHCastInlet::pre_exchange()
+{
+  if (next_reneighbor != update->ntimestep) return;
+  inject();
+}
+
+void FixSPHCastInlet::end_of_step()
+{
+  schedule_next();
+}
+
+/* ----------------------------------------------------------------------
+   create the due layers (all ranks, the same list)
+------------------------------------------------------------------------- */
+
+void FixSPHCastInlet::inject()
+{
+  const double t = current_time();
+  const bigint due = layers_due(t);
+  if (due <= 0) return;
+
+  const int np = (int) (patch.size() / 2);
+  const bigint ntotal = due * np;
+  if (ntotal > MAXSMALLINT)
+    error->all(FLERR, "Fix sphcast/inlet: {} particles due in one step (time step too large)",
+               ntotal);
+  std::vector<double> xs(3 * ntotal), vs(3 * ntotal);
+  std::vector<int> types(ntotal, itype);
+  bigint m = 0;
+  for (bigint k = layers_done + 1; k <= layers_done + due; k++) {
+    double d = vel * (t - (t0 + (double) k * t_layer));    // travelled since t_k
+    if (d < 0.0) d = 0.0;                                   // within the schedule tolerance
+    for (int p = 0; p < np; p++, m++) {
+      const double s1 = patch[2 * p], s2 = patch[2 * p + 1];
+      for (int c = 0; c < 3; c++) {
+        xs[3 * m + c] = centre[c] + s1 * t1[c] + s2 * t2[c] + d * nrm[c];
+        vs[3 * m + c] = vel * nrm[c];
+      }
+    }
+  }
+
+  // Ghost atoms are rebuilt after this pre_exchange (comm->exchange clears them first);
+  // dropping them now keeps the atom map, which the call rebuilds over nlocal + nghost,
+  // clear of the ghost slots that the new atoms overwrite.
+  atom->nghost = 0;
+  const int nlocal_old = atom->nlocal;
+  const bigint natoms_old = atom->natoms;
+  const int rc = lammps_create_atoms(lmp, (int) ntotal, nullptr, types.data(), xs.data(),
+                                     vs.data(), nullptr, 0);
+  if (rc < 0)
+    error->all(FLERR, "Fix sphcast/inlet: lammps_create_atoms failed at step {}",
+               update->ntimestep);
+
+  double *rho = atom->rho;
+  double *drho = atom->drho;
+  double **v = atom->v;
+  double **vest = atom->vest;
+  int *mask = atom->mask;
+  for (int i = nlocal_old; i < atom->nlocal; i++) {
+    mask[i] |= groupbit;
+    rho[i] = rho_in;
+    drho[i] = 0.0;
+    vest[i][0] = v[i][0];
+    vest[i][1] = v[i][1];
+    vest[i][2] = v[i][2];
+  }
+
+  // the leap-frog's mid-step and force-time densities of the new atoms: this step's
+  // final_integrate reads the first, a restart or continued run the second
+  for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
+    for (const char *name : {"rho_half", "rho_star"}) {
+      int dim;
+      auto r = (double *) ifix->extract(name, dim);
+      if (!r || dim != 1) continue;
+      for (int i = nlocal_old; i < atom->nlocal; i++)
+        if (mask[i] & ifix->groupbit) r[i] = rho_in;
+    }
+  }
+
+  const bigint created = atom->natoms - natoms_old;
+  if (created != ntotal && !warned_lost && comm->me == 0) {
+    error->warning(FLERR,
+                   "Fix sphcast/inlet: {} of {} inlet particles fell outside the box at step {} "
+                   "and were not created",
+                   ntotal - created, ntotal, update->ntimestep);
+  }
+  if (created != ntotal) warned_lost = 1;
+  layers_done += due;
+  ninjected += created;
+  mass_injected = (double) ninjected * atom->mass[itype];
+}
+
+/* ----------------------------------------------------------------------
+   thermo: count, volume count dx^3, mass count m, layers
+------------------------------------------------------------------------- */
+
+double FixSPHCastInlet::compute_vector(int n)
+{
+  if (n == 0) return (double) ninjected;
+  if (n == 1) return (double) ninjected * dx * dx * dx;
+  if (n == 2) return mass_injected;
+  return (double) layers_done;
+}
+
+/* ----------------------------------------------------------------------
+   restart: the schedule origin and the counters
+------------------------------------------------------------------------- */
+
+void FixSPHCastInlet::write_restart(FILE *fp)
+{
+  double list[5] = {t0, (double) layers_done, (double) ninjected, mass_injected,
+                    0.5 * patch.size()};
+  if (comm->me == 0) {
+    int size = 5 * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), 5, fp);
+  }
+}
+
+void FixSPHCastInlet::restart(char *buf)
+{
+  auto list = (double *) buf;
+  t0 = list[0];
+  layers_done = (bigint) list[1];
+  ninjected = (bigint) list[2];
+  mass_injected = list[3];
+  if ((bigint) list[4] != (bigint) (patch.size() / 2) && comm->me == 0)
+    error->warning(FLERR,
+                   "Fix sphcast/inlet {}: the restart's patch had {} points, this one has {}; "
+                   "the schedule continues by layer count",
+                   id, (bigint) list[4], (bigint) (patch.size() / 2));
+}

@@ -1,0 +1,59 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   sphcast: fix sphcast/inlet, injects fluid through a rectangular or circular patch at a
+   prescribed velocity or volumetric flow rate. See docs/fix_sphcast_inlet.md.
+------------------------------------------------------------------------- */
+
+#ifndef LMP_FIX_SPHCAST_INLET_H
+#define LMP_FIX_SPHCAST_INLET_H
+
+#include "fix.h"
+
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixSPHCastInlet : public Fix {
+ public:
+  FixSPHCastInlet(class LAMMPS *, int, char **);
+  int setmask() override;
+  void init() override;
+  void setup_pre_exchange() override;
+  void pre_exchange() override;
+  void end_of_step() override;
+  double compute_vector(int) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+ protected:
+  int itype;
+  double dx;
+  int shape;                  // SHAPE_RECT or SHAPE_DISC
+  double centre[3], nrm[3];   // patch centre, unit inflow direction
+  double t1[3], t2[3];        // in-plane lattice axes
+  double size1, size2;
+  int flow_mode;              // 1: flow Q given, 0: velocity V given
+  double vel, flow;           // V along nrm and Q = V N dx^2 (both set either way)
+  double until_volume, until_time;    // < 0: no limit
+  double rho_in;              // density of the new particles (< 0: rho0 of the type)
+  int rho_given;
+
+  std::vector<double> patch;    // in-plane offsets (s1, s2) of the layer's lattice points
+  double t_layer;               // time per layer N dx^3 / Q
+  bigint max_layers;            // layers allowed by until/volume and until/time (-1: none)
+
+  // schedule and counters (restart)
+  double t0;            // time at which the schedule starts (fix definition)
+  bigint layers_done;
+  bigint ninjected;
+  double mass_injected;
+  int warned_lost;
+
+  double current_time() const;
+  bigint layers_due(double t) const;
+  void inject();
+  void schedule_next();
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

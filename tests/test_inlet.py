@@ -1,0 +1,259 @@
+"""fix sphcast/inlet: layers on the dx lattice, the injected volume Q t within one layer, the
+mass exact, no overlaps, unique IDs, the same particles on 1 and 2 ranks, restart, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from conftest import DECKS, expect_error, lmp, read_dump_sorted, run_lmp_cli
+
+DX = 0.001
+RHO0 = 1000.0
+H = 1.3 * DX
+C0 = 10.0
+DT = 0.25 * H / C0
+DISC = "shape disc 0 0 0 0 0 -1 0.008"       # 52 lattice points
+RECT = "shape rect 0 0 0 0 0 -1 0.006 0.004"  # 6 x 4 = 24 lattice points
+
+BOX = [
+    "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
+    "region box block -0.006 0.006 -0.006 0.006 -0.04 0.002", "create_box 1 box",
+    f"mass 1 {RHO0 * DX**3!r}",
+]
+PAIR = BOX + [f"pair_style sphcast kernel wendland viscosity none",
+              f"pair_coeff 1 1 {RHO0} {C0} 0.0 {H!r}"]
+SETUP = PAIR + [f"neighbor {0.3 * DX!r} bin", "neigh_modify every 1 delay 0 check yes",
+                f"timestep {DT!r}", "group metal type 1", "fix int metal sphcast/integrate"]
+
+
+def inlet_run(patch: str, rate: str, steps: int, extra: str = "", setup=SETUP):
+    l = lmp()
+    for c in setup + [f"fix in metal sphcast/inlet 1 dx {DX} {patch} {rate} {extra}",
+                      f"run {steps}"]:
+        l.command(c)
+    return l
+
+
+def state(l):
+    n = l.get_natoms()
+    x = np.array(l.gather_atoms("x", 1, 3)).reshape(n, 3)
+    v = np.array(l.gather_atoms("v", 1, 3)).reshape(n, 3)
+    ids = np.array(l.gather_atoms("id", 0, 1))
+    vec = [l.extract_fix("in", 0, 1, i) for i in range(4)]
+    return x, v, ids, vec
+
+
+def layer_levels(x):
+    return np.unique(np.round(x[:, 2], 12))
+
+
+@pytest.mark.parametrize("patch,npoints", [(DISC, 52), (RECT, 24)], ids=["disc", "rect"])
+def test_flow_volume_mass_ids(patch, npoints):
+    q, steps = 2.0e-5, 1000
+    l = inlet_run(patch, f"flow {q}", steps)
+    x, v, ids, (count, vol, mass, layers) = state(l)
+    t = l.get_thermo("time")
+    assert t == pytest.approx(steps * DT, rel=1e-12)
+    vlayer = npoints * DX**3
+    assert layers >= 2
+    assert count == layers * npoints == l.get_natoms() == len(x)
+    assert vol == pytest.approx(count * DX**3, rel=1e-14)
+    assert q * t - vlayer < vol <= q * t * (1 + 1e-12)        # Q t within one layer
+    m = l.numpy.extract_atom("mass")[1]
+    assert mass == count * m                                    # exact
+    assert len(np.unique(ids)) == len(ids) and ids.min() == 1 and ids.max() == len(ids)
+    # every particle moves at V = Q / (N dx^2) along -z
+    assert np.allclose(v[:, 2], -q / (npoints * DX**2), rtol=1e-12, atol=0)
+    assert np.all(v[:, :2] == 0.0)
+    d, _ = cKDTree(x).query(x, k=2)
+    assert d[:, 1].min() >= 0.99 * DX
+    # the layers are dx apart; the newest one has not passed the patch plane by a layer
+    z = layer_levels(x)
+    assert len(z) == layers
+    assert np.allclose(np.diff(z), DX, rtol=0, atol=1e-12)
+    assert -DX <= z.max() <= 0.0
+    l.close()
+
+
+def test_velocity_mode_spacing_exactly_dx():
+    vel = 0.4
+    l = inlet_run(RECT, f"velocity {vel}", 1000)
+    x, v, ids, (count, vol, mass, layers) = state(l)
+    t = l.get_thermo("time")
+    assert layers == np.floor(t * vel / DX + 1e-9)
+    z = layer_levels(x)
+    assert np.allclose(np.diff(z), DX, rtol=0, atol=1e-12)
+    assert np.allclose(v[:, 2], -vel, rtol=1e-14)
+    # the rect lattice: 6 x 4 points at (i + 1/2) dx from the centre
+    top = x[np.isclose(x[:, 2], z.max(), atol=1e-12)]
+    assert sorted(set(np.round(top[:, 0] / DX, 9))) == [-2.5, -1.5, -0.5, 0.5, 1.5, 2.5]
+    assert sorted(set(np.round(top[:, 1] / DX, 9))) == [-1.5, -0.5, 0.5, 1.5]
+    l.close()
+
+
+def test_several_layers_in_one_step():
+    """A layer time below dt: several layers per step, still dx apart, none lost."""
+    vel = 2.5 * DX / DT
+    l = inlet_run(RECT, f"velocity {vel!r}", 4)
+    x, v, ids, (count, vol, mass, layers) = state(l)
+    assert layers == np.floor(4 * 2.5 + 1e-9) == 10
+    z = layer_levels(x)
+    assert len(z) == 10 and np.allclose(np.diff(z), DX, rtol=0, atol=1e-12)
+    d, _ = cKDTree(x).query(x, k=2)
+    assert d[:, 1].min() >= 0.99 * DX
+    l.close()
+
+
+def test_disc_with_oblique_normal():
+    l = inlet_run("shape disc -0.003 0 0 1 0 -1 0.006", "velocity 0.4", 300)
+    x, v, ids, (count, vol, mass, layers) = state(l)
+    n = np.array([1.0, 0.0, -1.0]) / np.sqrt(2.0)
+    assert layers >= 3 and count == l.get_natoms()
+    assert np.allclose(v, 0.4 * n, rtol=0, atol=1e-14)
+    s = np.unique(np.round(x @ n, 12))
+    assert np.allclose(np.diff(s), DX, rtol=0, atol=1e-12)
+    d, _ = cKDTree(x).query(x, k=2)
+    assert d[:, 1].min() >= 0.99 * DX
+    l.close()
+
+
+def test_until_volume_and_until_time():
+    vlayer = 24 * DX**3
+    l = inlet_run(RECT, "velocity 0.4", 1000, f"until/volume {3.5 * vlayer!r}")
+    assert l.extract_fix("in", 0, 1, 3) == 3 and l.get_natoms() == 72
+    l.close()
+    t_layer = DX / 0.4
+    l = inlet_run(RECT, "velocity 0.4", 1000, f"until/time {4.5 * t_layer!r}")
+    assert l.extract_fix("in", 0, 1, 3) == 4 and l.get_natoms() == 96
+    l.close()
+
+
+def test_rho_keyword_and_default():
+    l = inlet_run(RECT, "velocity 0.4", 100)
+    assert np.all(np.array(l.gather_atoms("rho", 1, 1)) == RHO0)
+    l.close()
+    # on the step of the first layer: equal velocities, so drho = 0 and rho is the given one
+    first = int(np.ceil(DX / 0.4 / DT))
+    l = inlet_run(RECT, "velocity 0.4", first, "rho 1002.5")
+    rho = np.array(l.gather_atoms("rho", 1, 1))
+    assert len(rho) == 24 and np.all(rho == 1002.5)
+    l.close()
+
+
+def test_run_after_run_continues_schedule():
+    a = inlet_run(DISC, "flow 2.0e-5", 500)
+    a.command("run 500")
+    b = inlet_run(DISC, "flow 2.0e-5", 1000)
+    assert a.get_natoms() == b.get_natoms()
+    xa, xb = state(a)[0], state(b)[0]
+    # the same up to the rounding of the run's start time (update->atime)
+    assert np.allclose(xa[np.lexsort(xa.T)], xb[np.lexsort(xb.T)], rtol=0, atol=1e-15)
+    a.close()
+    b.close()
+
+
+def test_restart_continues_schedule(tmp_path):
+    straight = inlet_run(DISC, "flow 2.0e-5", 200)
+    rfile = tmp_path / "inlet.restart"
+    first = inlet_run(DISC, "flow 2.0e-5", 100)
+    n100 = first.get_natoms()
+    first.command(f"write_restart {rfile}")
+    first.close()
+    l = lmp()
+    for c in [f"read_restart {rfile}", "pair_style sphcast kernel wendland viscosity none",
+              f"pair_coeff 1 1 {RHO0} {C0} 0.0 {H!r}", f"neighbor {0.3 * DX!r} bin",
+              "neigh_modify every 1 delay 0 check yes", "fix int metal sphcast/integrate",
+              f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow 2.0e-5", "run 100"]:
+        l.command(c)
+    assert n100 == 52 and straight.get_natoms() == 104
+    assert l.get_natoms() == straight.get_natoms()
+    assert l.extract_fix("in", 0, 1, 3) == straight.extract_fix("in", 0, 1, 3) == 2
+    assert l.extract_fix("in", 0, 1, 2) == straight.extract_fix("in", 0, 1, 2)
+    xa, xb = state(l)[0], state(straight)[0]
+    assert np.allclose(xa[np.lexsort(xa.T)], xb[np.lexsort(xb.T)], rtol=0, atol=1e-15)
+    l.close()
+    straight.close()
+
+
+@pytest.mark.parametrize("shape", ["disc", "rect"])
+def test_two_ranks_same_particles(tmp_path, shape):
+    out = {}
+    for np_ in (1, 2):
+        dump = tmp_path / f"inlet{np_}.dump"
+        p = run_lmp_cli(DECKS / "in.inlet", {"shape": shape, "mode": "flow", "steps": 1000,
+                                             "dump": "yes", "out": dump,
+                                             "procs": "1 1 1" if np_ == 1 else "2 1 1"},
+                        nprocs=np_, cwd=tmp_path)
+        # on 2 ranks the x = 0 cut runs through the patch: both ranks own particles
+        nloc = next(s for s in p.stdout.splitlines() if s.startswith("Nlocal:")).split()
+        assert float(nloc[nloc.index("min") - 1]) > 0
+        line = next(s for s in p.stdout.splitlines() if s.startswith("INLET"))
+        w = line.split()
+        out[np_] = (int(float(w[4])), int(w[8]), read_dump_sorted(dump))
+    (c1, n1, d1), (c2, n2, d2) = out[1], out[2]
+    assert c1 == c2 == n1 == n2 == len(d1["id"]) == len(d2["id"]) > 0
+    assert len(np.unique(d2["id"])) == len(d2["id"])
+    a = np.column_stack([d1["x"], d1["y"], d1["z"]])
+    b = np.column_stack([d2["x"], d2["y"], d2["z"]])
+    assert np.array_equal(a[np.lexsort(a.T)], b[np.lexsort(b.T)])
+
+
+# ---------------------------------------------------------------- errors
+FIX = "fix in metal sphcast/inlet"
+ERROR_CASES = [
+    (f"{FIX} 1 dx 0.001 shape disc 0 0 0 0 0 -1", ["fix sphcast/inlet", "missing"]),
+    (f"{FIX} 1 dx 0.001 shape rect 0 0 0 0 0 -1 0.004", ["fix sphcast/inlet", "missing"]),
+    (f"{FIX} 1 dx 0.001 shape square 0 0 0 0 0 -1 0.004 velocity 1",
+     ["Fix sphcast/inlet", "shape square"]),
+    (f"{FIX} 1 dx 0 {DISC} velocity 1", ["Fix sphcast/inlet", "dx 0"]),
+    (f"{FIX} 1 dx -0.001 {DISC} velocity 1", ["Fix sphcast/inlet", "dx -0.001"]),
+    (f"{FIX} 1 dx fine {DISC} velocity 1", ["Fix sphcast/inlet", "dx", "fine"]),
+    (f"{FIX} 1 dx 0.001 {DISC} velocity 0", ["Fix sphcast/inlet", "velocity 0"]),
+    (f"{FIX} 1 dx 0.001 {DISC} flow -1e-5", ["Fix sphcast/inlet", "flow -1e-5"]),
+    (f"{FIX} 1 dx 0.001 shape disc 0 0 0 0 0 -1 0 velocity 1", ["Fix sphcast/inlet", "size 0"]),
+    (f"{FIX} 1 dx 0.001 shape rect 0 0 0 0 0 -1 0.004 -0.002 velocity 1",
+     ["Fix sphcast/inlet", "size -0.002"]),
+    (f"{FIX} 1 dx 0.001 shape disc 0 0 0 0 0 0 0.004 velocity 1",
+     ["Fix sphcast/inlet", "normal 0 0 0", "zero"]),
+    (f"{FIX} 1 dx 0.001 shape rect 0 0 0 1 0 -1 0.004 0.004 velocity 1",
+     ["Fix sphcast/inlet", "rect", "box axis", "1 0 -1"]),
+    (f"{FIX} 1 dx 0.001 {DISC} velocity 1 flow 1e-5",
+     ["Fix sphcast/inlet", "velocity", "flow", "exclude"]),
+    (f"{FIX} 1 dx 0.001 {DISC}", ["Fix sphcast/inlet", "velocity V or flow Q"]),
+    (f"{FIX} 1 dx 0.001 {DISC} velocity 1 temperature 900",
+     ["Fix sphcast/inlet", "unknown keyword", "temperature"]),
+    (f"{FIX} 1 dx 0.001 {DISC} velocity", ["Fix sphcast/inlet", "velocity", "needs a value"]),
+    (f"{FIX} 1 dx 0.001 {DISC} velocity 1 until/volume 0",
+     ["Fix sphcast/inlet", "until/volume 0"]),
+    (f"{FIX} 1 dx 0.001 {DISC} velocity 1 until/time -2", ["Fix sphcast/inlet", "until/time -2"]),
+    (f"{FIX} 1 dx 0.001 {DISC} velocity 1 rho 0", ["Fix sphcast/inlet", "rho 0"]),
+    (f"{FIX} 1 dx 0.001 shape disc 0 0 0.01 0 0 -1 0.004 velocity 1",
+     ["Fix sphcast/inlet", "inlet outside the box", "CZ = 0.01"]),
+    (f"{FIX} 2 dx 0.001 {DISC} velocity 1", ["Fix sphcast/inlet", "atom type 2", "1-1"]),
+    (f"{FIX} 0 dx 0.001 {DISC} velocity 1", ["Fix sphcast/inlet", "atom type 0"]),
+    (f"{FIX} one dx 0.001 {DISC} velocity 1", ["Fix sphcast/inlet", "atom type one"]),
+    (f"{FIX} 1 spacing 0.001 {DISC} velocity 1", ["Fix sphcast/inlet", "expected dx", "spacing"]),
+    (f"{FIX} 1 dx 0.001 form disc 0 0 0 0 0 -1 0.008 velocity 1",
+     ["Fix sphcast/inlet", "expected shape", "form"]),
+    (f"{FIX} 1 dx 0.001 shape disc 0 0 0 0 0 -1 0.0005 velocity 1",
+     ["Fix sphcast/inlet", "diameter 0.0005", "no lattice point"]),
+]
+
+
+@pytest.mark.parametrize("cmd,words", ERROR_CASES, ids=[c[0][len(FIX) + 1:] for c in ERROR_CASES])
+def test_inlet_errors(cmd, words):
+    expect_error(SETUP + [cmd], words)
+
+
+def test_inlet_needs_pair_sphcast():
+    setup = BOX + ["pair_style zero 0.002", "pair_coeff * *", "group metal type 1",
+                   f"{FIX} 1 dx 0.001 {DISC} velocity 1", "run 0"]
+    expect_error(setup, ["Fix sphcast/inlet", "pair_style sphcast", "rho"])
+
+
+def test_inlet_needs_atom_style_sph():
+    expect_error(["units si", "atom_style atomic", "region box block 0 1 0 1 0 1",
+                  "create_box 1 box", f"fix in all sphcast/inlet 1 dx 0.1 {DISC} velocity 1"],
+                 ["Fix sphcast/inlet", "atom_style sph"])
