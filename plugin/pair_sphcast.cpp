@@ -47,7 +47,7 @@ using namespace sphcast;
 PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     Pair(lmp), rho0(nullptr), c0(nullptr), mu(nullptr), B(nullptr), gamma(7.0), pb(0.0),
     h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), kernel_kind(KERNEL_CUBIC),
-    visc_kind(VISC_LAMINAR), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
+    visc_kind(VISC_LAMINAR), diff_kind(0), diff_delta(0.0), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
     wall_model(0), wall_noslip(0), wall_approach(0), wallbit(0)
 {
   restartinfo = 0;
@@ -109,11 +109,14 @@ void PairSPHCast::settings(int narg, char **arg)
   visc_kind = VISC_LAMINAR;
   gamma = 7.0;
   pb = 0.0;
+  diff_kind = 0;
+  diff_delta = 0.0;
   bool have_kernel = false;
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
-    if (key != "kernel" && key != "viscosity" && key != "gamma" && key != "pb")
+    if (key != "kernel" && key != "viscosity" && key != "gamma" && key != "pb" &&
+        key != "diffusion")
       error->all(FLERR, "Pair style sphcast: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Pair style sphcast: keyword {} needs a value", key);
@@ -127,6 +130,20 @@ void PairSPHCast::settings(int narg, char **arg)
       if (val == "laminar") visc_kind = VISC_LAMINAR;
       else if (val == "none") visc_kind = VISC_NONE;
       else error->all(FLERR, "Pair style sphcast: unknown viscosity {} (laminar or none)", val);
+    } else if (key == "diffusion") {
+      if (val == "none") {
+        diff_kind = 0;
+      } else if (val == "molteni") {
+        if (iarg + 2 >= narg)
+          error->all(FLERR, "Pair style sphcast: diffusion molteni needs a value DELTA");
+        diff_kind = 1;
+        diff_delta = parse_number(error, "Pair style sphcast", "diffusion molteni", arg[iarg + 2]);
+        if (!(diff_delta > 0.0 && diff_delta <= 1.0))
+          error->all(FLERR, "Pair style sphcast: diffusion molteni {} must be in (0,1]",
+                     arg[iarg + 2]);
+        iarg++;
+      } else
+        error->all(FLERR, "Pair style sphcast: unknown diffusion {} (molteni DELTA or none)", val);
     } else if (key == "gamma") {
       gamma = parse_number(error, "Pair style sphcast", key, val.c_str());
       if (!(gamma >= 1.0)) error->all(FLERR, "Pair style sphcast: gamma {} must be >= 1", val);
@@ -380,13 +397,20 @@ template <class Kernel, class Visc, class Shift> void PairSPHCast::dispatch_wall
 template <class Kernel, class Visc, class Shift, class Wall>
 void PairSPHCast::dispatch_ev(const Wall &wall)
 {
+  if (diff_kind == 1) dispatch_ev2<Kernel, Visc, Shift, MolteniDiffusion>(wall);
+  else dispatch_ev2<Kernel, Visc, Shift, NoDiffusion>(wall);
+}
+
+template <class Kernel, class Visc, class Shift, class Diff, class Wall>
+void PairSPHCast::dispatch_ev2(const Wall &wall)
+{
   const int nt = force->newton_pair ? 1 : 0;
   if (evflag) {
-    if (nt) eval<Kernel, Visc, Shift, Wall, 1, 1>(wall);
-    else eval<Kernel, Visc, Shift, Wall, 1, 0>(wall);
+    if (nt) eval<Kernel, Visc, Shift, Diff, Wall, 1, 1>(wall);
+    else eval<Kernel, Visc, Shift, Diff, Wall, 1, 0>(wall);
   } else {
-    if (nt) eval<Kernel, Visc, Shift, Wall, 0, 1>(wall);
-    else eval<Kernel, Visc, Shift, Wall, 0, 0>(wall);
+    if (nt) eval<Kernel, Visc, Shift, Diff, Wall, 0, 1>(wall);
+    else eval<Kernel, Visc, Shift, Diff, Wall, 0, 0>(wall);
   }
 }
 
@@ -403,7 +427,8 @@ void PairSPHCast::dispatch_ev(const Wall &wall)
    belongs in pass 2 as a select on loaded values; one that must write elsewhere in pass 3.
 ------------------------------------------------------------------------- */
 
-template <class Kernel, class Visc, class Shift, class Wall, int EVFLAG, int NEWTON_PAIR>
+template <class Kernel, class Visc, class Shift, class Diff, class Wall, int EVFLAG,
+          int NEWTON_PAIR>
 void PairSPHCast::eval(const Wall &wall)
 {
   double *const f = &atom->f[0][0];    // contiguous nmax x 3
@@ -417,6 +442,12 @@ void PairSPHCast::eval(const Wall &wall)
   Visc visc;
   const double cut2 = 4.0 * h_global * h_global;
   Shift shift;
+  Diff diff;
+  if constexpr (Diff::enabled) {
+    double c0max = 0.0;
+    for (int t = 1; t <= atom->ntypes; t++) c0max = std::max(c0max, c0[t]);
+    diff.coef = 2.0 * diff_delta * h_global * c0max;
+  }
   double **gc = gradc;
   if constexpr (Shift::enabled) {
     shift_dx = shift_dx_ptr ? *shift_dx_ptr : 0.0;
@@ -583,6 +614,11 @@ void PairSPHCast::eval(const Wall &wall)
         const double cont = continuity(g, vij);
         dri[k] = pj.m * cont;
         drj[k] = mi * cont;
+        if constexpr (Diff::enabled) {    // delta-SPH density diffusion
+          const double rhoi = 1.0 / irhoi, rhoj = 1.0 / pj.irho;
+          dri[k] += diff.term(rhoi, rhoj, g.F, pj.m * pj.irho);
+          drj[k] += diff.term(rhoj, rhoi, g.F, mi * irhoi);
+        }
       }
 
       // pass 3: sums into i and the scatter to j, in list order

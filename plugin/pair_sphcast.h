@@ -41,6 +41,8 @@ class PairSPHCast : public Pair {
   enum { KERNEL_CUBIC = 0, KERNEL_WENDLAND = 1 };
   enum { VISC_NONE = 0, VISC_LAMINAR = 1 };
   int kernel_kind, visc_kind;
+  int diff_kind;        // 0 none, 1 molteni
+  double diff_delta;
   double **hpair;    // h per type pair as given by pair_coeff (checked to be one value)
 
   // per-particle quantities packed once per step (owned + ghost) instead of six scattered
@@ -67,13 +69,16 @@ class PairSPHCast : public Pair {
   class Fix *wallfix;
   int wall_model, wall_noslip, wall_approach, wallbit;
 
-  template <class Kernel, class Visc, class Shift, class Wall, int EVFLAG, int NEWTON_PAIR>
+  template <class Kernel, class Visc, class Shift, class Diff, class Wall, int EVFLAG,
+            int NEWTON_PAIR>
   void eval(const Wall &);
   template <int DIM> void dispatch_kernel();
   template <class Kernel> void dispatch_visc();
   template <class Kernel, class Visc> void dispatch_shift();
   template <class Kernel, class Visc, class Shift> void dispatch_wall();
   template <class Kernel, class Visc, class Shift, class Wall> void dispatch_ev(const Wall &);
+  template <class Kernel, class Visc, class Shift, class Diff, class Wall>
+  void dispatch_ev2(const Wall &);
 };
 
 }    // namespace LAMMPS_NS

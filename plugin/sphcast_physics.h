@@ -72,6 +72,25 @@ inline double continuity(const PairGeom &g, const double *vij)
   return (vij[0] * g.dx[0] + vij[1] * g.dx[1] + vij[2] * g.dx[2]) * g.F;
 }
 
+/* Density diffusion (delta-SPH), opt-in. Molteni & Colagrossi (2009, Comput. Phys. Commun.
+   180:861): d rho_i/dt += delta h c0 sum_j V_j psi_ij . grad_i W_ij with
+   psi_ij = 2 (rho_j - rho_i) x_ji / r^2, i.e. in the Laplacian form used here
+     d rho_i/dt += 2 delta h c0 sum_j V_j (rho_i - rho_j) F_ij,   F = (1/r) dW/dr,
+   which damps the density noise of weakly compressible SPH (c0: the largest c0 of the
+   types). Not applied across fluid-wall pairs. */
+struct NoDiffusion {
+  static constexpr bool enabled = false;
+  double coef = 0.0;
+};
+struct MolteniDiffusion {
+  static constexpr bool enabled = true;
+  double coef = 0.0;    // 2 delta h c0
+  double term(double rhoi, double rhoj, double F, double Vj) const
+  {
+    return coef * Vj * (rhoi - rhoj) * F;
+  }
+};
+
 /* Particle shifting, the per-pair part (opt-in; computed in the same pair loop).
    Fickian shifting (Lind, Xu, Stansby & Rogers 2012, J. Comput. Phys. 231:1499) with the
    anti-clumping term of Skillen et al. (2013, Comput. Methods Appl. Mech. Eng. 265:163):

@@ -39,3 +39,32 @@ def test_dambreak_3d_runs_stable_to_the_far_wall():
     assert r["Z"].max() >= 4.95          # reached the far wall (x = 5a)
     assert r["penetrated"] == 0
     assert np.all(np.isfinite(r["Z"]))
+
+
+def test_density_diffusion_damps_the_noise():
+    """delta-SPH (diffusion molteni 0.1, the deck's default) against none at a/dx = 20: the
+    largest density deviation over the run drops by more than 2x, the front stays right."""
+    import re
+
+    import sphcast
+
+    def max_dev(diff, tmp):
+        log = f"{tmp}/log.{diff.split()[0]}"
+        l = sphcast.lammps(["-screen", "none", "-log", log, "-nocite", "-var", "ndx", "20",
+                            "-var", "diff", diff, "-var", "out", f"{tmp}/f"])
+        from sphcast.bench import find_deck
+        l.file(str(find_deck("dambreak/in.dambreak")))
+        l.close()
+        num = re.compile(r"^\s*-?[0-9.]+(e[-+]?[0-9]+)?$", re.I)
+        rows = [w for w in (l.split() for l in open(log))
+                if len(w) == 7 and all(num.match(x) for x in w)]    # thermo lines
+        assert len(rows) > 5
+        return max(float(r[6]) for r in rows)
+
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        noisy, smooth = max_dev("none", tmp), max_dev("molteni 0.1", tmp)
+    print(f"\nmax |rho/rho0-1|: none {noisy:.4f}, molteni 0.1 {smooth:.4f}")
+    assert smooth < 0.5 * noisy
+    r = dambreak(20, wall="adami", diff="molteni 0.1")
+    assert r["mean_rel_err"] < 0.02 and r["penetrated"] == 0

@@ -25,6 +25,11 @@ PAIR_STYLE_CASES = [
     ("pair_style sphcast kernel cubic shifting 1", ["Pair style sphcast", "unknown keyword", "shifting"]),
     ("pair_style sphcast kernel cubic pb", ["Pair style sphcast", "pb", "needs a value"]),
     ("pair_style sphcast viscosity none gamma 7", ["Pair style sphcast", "kernel", "required"]),
+    ("pair_style sphcast kernel cubic diffusion", ["Pair style sphcast", "diffusion", "needs a value"]),
+    ("pair_style sphcast kernel cubic diffusion molteni", ["Pair style sphcast", "molteni", "DELTA"]),
+    ("pair_style sphcast kernel cubic diffusion molteni 2", ["Pair style sphcast", "molteni 2"]),
+    ("pair_style sphcast kernel cubic diffusion molteni tiny", ["Pair style sphcast", "tiny"]),
+    ("pair_style sphcast kernel cubic diffusion fickian 0.1", ["Pair style sphcast", "diffusion fickian"]),
 ]
 
 
