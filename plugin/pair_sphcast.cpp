@@ -530,17 +530,10 @@ void PairSPHCast::eval(const Wall &wall)
         _mm_mask_compressstoreu_epi32(jb + n, keep, jv);
         n += __builtin_popcount((unsigned) keep);
       }
-      for (; jj < j1; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        const double dx = xi - pos[j].x[0];
-        const double dy = yi - pos[j].x[1];
-        const double dz = zi - pos[j].x[2];
-        const double rsq = dx * dx + dy * dy + dz * dz;
-        jb[n] = j;
-        n += (rsq < cut2) & (rsq > 0.0);
-      }
 #else
-      for (int jj = j0; jj < j1; jj++) {
+      int jj = j0;
+#endif
+      for (; jj < j1; jj++) {    // the scalar pass 1 (the remainder after the AVX-512 one)
         const int j = jlist[jj] & NEIGHMASK;
         const double dx = xi - pos[j].x[0];
         const double dy = yi - pos[j].x[1];
@@ -549,7 +542,6 @@ void PairSPHCast::eval(const Wall &wall)
         jb[n] = j;
         n += (rsq < cut2) & (rsq > 0.0);
       }
-#endif
 
       // pass 2: the pair terms, one line per term
       for (int k = 0; k < n; k++) {
