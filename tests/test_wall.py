@@ -75,8 +75,8 @@ def test_normals_auto_point_into_the_cavity(dim):
 
 
 def test_mpi_walls_two_ranks_match_one(tmp_path):
-    """Hydrostatic tank with walls: forces at step 0 identical to 1e-12, and after 100 steps
-    positions within 1e-9 (relative to the tank size), on 1 and 2 ranks."""
+    """Hydrostatic tank with walls, 100 steps on 1 and 2 ranks: positions within 1e-9 of the
+    tank size, forces within 1e-8 of their largest value."""
     common = dict(ndx=15, steps=100, model="adami")
     run_lmp_cli(HYDRO, dict(common, out="one_dump"), nprocs=1, cwd=tmp_path)
     run_lmp_cli(HYDRO, dict(common, out="two_dump"), nprocs=2, cwd=tmp_path)
