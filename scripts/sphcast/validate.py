@@ -157,8 +157,9 @@ def write_markdown(res: dict, path: Path) -> None:
               "Figure: `python -m sphcast.validate --skip tg,dambreak` (docs/figures/hydrostatic_pressure.png).", ""]
     if "dambreak" in res:
         L += ["## Martin & Moyce dam break, 2D, n^2 = 2", "",
-              "Deck: `inputs/dambreak/in.dambreak` (sphcast: Wendland, h = 1.3 dx, CFL 0.25, c0 = 10",
-              "sqrt(2gH), mu = 1e-3) and `in.dambreak_stock` (sph/taitwater, alpha = 0.1, Lucy support",
+              "Deck: `inputs/dambreak/in.dambreak` (sphcast: Wendland, h = 1.5 dx, CFL 0.25, c0 = 10",
+              "sqrt(2gH), mu = 1e-3, density diffusion molteni 0.1; walls 3 layers) and",
+              "`in.dambreak_stock` (sph/taitwater, alpha = 0.1, Lucy support",
               "2.4 dx, dt = 0.05 support/c0). Front-time error |dT|/T at the measured Z with the clock",
               "aligned as Martin & Moyce did (T = 1.19 at Z = 1.44). 'inside' counts fluid particles",
               "past the first layer of wall particles; 'overshoot' is the deepest excursion past the wall",
@@ -171,9 +172,21 @@ def write_markdown(res: dict, path: Path) -> None:
             else:
                 L.append(f"| {r['ndx']} | {r['setup']} | {r['mean_rel_err']:.3f} | {r['max_rel_err']:.3f} | "
                          f"{r['penetrated']} | {r['overshoot_dx']:.2f} | {r['wall_s']:.1f} | {r['steps']} |")
-        L += ["", "![dam break front](figures/dambreak_front.png)", "",
+        L += ["", "No setup lost a particle or left one past the first wall layer at these resolutions",
+              "(without density diffusion, sphcast lost atoms at a/dx = 40 and 80: density noise of",
+              "15-70 %). The sphcast error grows from a/dx = 20 to 80 (the simulated front arrives",
+              "later than the experiment at finer resolution); at 80 sphcast and stock agree, stock",
+              "at twice the wall time. Not yet here: the residual height (M&M Table 6), a/dx = 160,",
+              "the RHEO package.",
+              "", "![dam break front](figures/dambreak_front.png)", "",
               "Figure: `python -m sphcast.validate` (docs/figures/dambreak_front.png).", ""]
     path.write_text("\n".join(L) + "\n")
+
+
+def rewrite(out: str = "docs") -> None:
+    """Regenerate validation.md from validation.json without running anything."""
+    res = json.loads((Path(out) / "validation.json").read_text())
+    write_markdown(res, Path(out) / "validation.md")
 
 
 if __name__ == "__main__":
