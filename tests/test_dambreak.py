@@ -14,7 +14,7 @@ def stock():
 @pytest.mark.parametrize("wall", ["adami", "paper"])
 def test_dambreak_front_and_containment(wall, stock, record_property):
     r = dambreak(20, wall=wall)
-    for k in ("mean_rel_err", "max_rel_err", "wall_s", "penetrated"):
+    for k in ("mean_rel_err", "max_rel_err", "wall_s", "penetrated", "height_mean_rel_err"):
         record_property(f"sphcast_{k}", r[k])
         record_property(f"stock_{k}", stock[k])
     print(f"\ndam break a/dx=20 {wall}: mean {r['mean_rel_err']:.3f} max {r['max_rel_err']:.3f} "
@@ -23,6 +23,9 @@ def test_dambreak_front_and_containment(wall, stock, record_property):
     assert r["n_points"] >= 10          # the front ran far enough to compare
     assert r["penetrated"] == 0
     assert r["mean_rel_err"] < stock["mean_rel_err"]
+    # residual column height at the back wall against M&M Table 6 (about 10 points here)
+    assert r["height_points"] >= 8
+    assert r["height_mean_rel_err"] < 0.06
     if wall == "adami":
         assert r["mean_rel_err"] < 0.02
         assert r["max_rel_err"] < 0.04

@@ -54,19 +54,34 @@ def taylor_green(style: str = "sphcast", N: int = 100, tend: float = 1.0, chunk:
             "amp_err": amp / decay - 1.0, **{k: v for k, v in vars.items()}}
 
 
-def martin_moyce_front(path=None) -> np.ndarray:
-    """Martin & Moyce (1952) n^2 = 2 surge front: columns T, Z."""
+def martin_moyce_front(which: str = "front") -> np.ndarray:
+    """Martin & Moyce (1952) n^2 = 2: the surge front (columns T, Z) or, with
+    which="height", the residual column height (tau = t sqrt(g/a), H = h/(2a), Table 6)."""
     from pathlib import Path
 
-    cands = [Path(path)] if path else []
+    name = f"martin_moyce_1952_n2eq2_a2.25in_{which}.csv"
+    cands = []
     here = Path(__file__).resolve()
     for base in (Path.cwd(), *here.parents):
-        cands.append(base / "shared" / "reference" / "dambreak" / "martin_moyce_1952_n2eq2_a2.25in_front.csv")
-        cands.append(base.parent / "shared" / "reference" / "dambreak" / "martin_moyce_1952_n2eq2_a2.25in_front.csv")
+        cands.append(base / "shared" / "reference" / "dambreak" / name)
+        cands.append(base.parent / "shared" / "reference" / "dambreak" / name)
     for c in cands:
         if c.exists():
             return _read_csv(c)
-    raise FileNotFoundError("shared/reference/dambreak/martin_moyce_1952_n2eq2_a2.25in_front.csv")
+    raise FileNotFoundError(f"shared/reference/dambreak/{name}")
+
+
+def height_errors(T_aligned: np.ndarray, H: np.ndarray, ref: np.ndarray) -> dict:
+    """Residual-height errors |dH|/H against Table 6, on the front-aligned clock
+    (tau = T / sqrt(2)), over the measured times the run reached."""
+    tau = T_aligned / np.sqrt(2.0)
+    sel = (ref[:, 0] >= tau.min()) & (ref[:, 0] <= tau.max())
+    if not sel.any():
+        return {"height_mean_rel_err": float("nan"), "height_points": 0}
+    Hs = np.interp(ref[sel, 0], tau, H)
+    rel = np.abs(Hs - ref[sel, 1]) / ref[sel, 1]
+    return {"height_mean_rel_err": float(rel.mean()), "height_max_rel_err": float(rel.max()),
+            "height_points": int(sel.sum())}
 
 
 def _read_csv(path) -> np.ndarray:
@@ -128,6 +143,9 @@ def dambreak(ndx: int = 20, Tend: float = 3.4, style: str = "sphcast", **vars) -
         lmp.close()
         data = _read_columns(out + ".front")
     errs = front_errors(data[:, 0], data[:, 1], martin_moyce_front())
+    if data.shape[1] > 2:
+        errs.update(height_errors(data[:, 0] + errs["clock_shift"], data[:, 2],
+                                  martin_moyce_front("height")))
     return {"style": style, "ndx": ndx, "wall_s": wall, "steps": steps, "n_water": nwater,
             "penetrated": penetrated, "overshoot_dx": float(depth), "T": data[:, 0], "Z": data[:, 1], **errs, **vars}
 

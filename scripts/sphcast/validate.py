@@ -93,7 +93,8 @@ def main(argv=None) -> int:
                     continue
                 print("dambreak", ndx, label, r["mean_rel_err"], r["wall_s"], flush=True)
                 rows.append({"setup": label, "ndx": ndx, **{k: r[k] for k in (
-                    "mean_rel_err", "max_rel_err", "penetrated", "overshoot_dx", "wall_s", "steps", "n_water")}})
+                    "mean_rel_err", "max_rel_err", "penetrated", "overshoot_dx", "wall_s", "steps", "n_water")},
+                             "height_mean_rel_err": r.get("height_mean_rel_err", float("nan"))})
                 curves[(label, ndx)] = (r["T"] + r["clock_shift"], r["Z"])
         results["dambreak"] = rows
         ref = martin_moyce_front()
@@ -164,20 +165,23 @@ def write_markdown(res: dict, path: Path) -> None:
               "aligned as Martin & Moyce did (T = 1.19 at Z = 1.44). 'inside' counts fluid particles",
               "past the first layer of wall particles; 'overshoot' is the deepest excursion past the wall",
               "surface, in dx.", "",
-              "| a/dx | setup | mean dT/T | max dT/T | inside | overshoot (dx) | wall time (s) | steps |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| a/dx | setup | mean dT/T | max dT/T | residual height mean dH/H | inside | overshoot (dx) | wall time (s) | steps |",
+              "|---|---|---|---|---|---|---|---|---|"]
         for r in res["dambreak"]:
             if "error" in r:
-                L.append(f"| {r['ndx']} | {r['setup']} | failed: {r['error']} | | | | | |")
+                L.append(f"| {r['ndx']} | {r['setup']} | failed: {r['error']} | | | | | | |")
             else:
-                L.append(f"| {r['ndx']} | {r['setup']} | {r['mean_rel_err']:.3f} | {r['max_rel_err']:.3f} | "
+                hh = r.get("height_mean_rel_err", float("nan"))
+                hs = "n/a" if hh != hh else f"{hh:.3f}"
+                L.append(f"| {r['ndx']} | {r['setup']} | {r['mean_rel_err']:.3f} | {r['max_rel_err']:.3f} | {hs} | "
                          f"{r['penetrated']} | {r['overshoot_dx']:.2f} | {r['wall_s']:.1f} | {r['steps']} |")
         L += ["", "No setup lost a particle or left one past the first wall layer at these resolutions",
               "(without density diffusion, sphcast lost atoms at a/dx = 40 and 80: density noise of",
               "15-70 %). The sphcast error grows from a/dx = 20 to 80 (the simulated front arrives",
               "later than the experiment at finer resolution); at 80 sphcast and stock agree, stock",
-              "at twice the wall time. Not yet here: the residual height (M&M Table 6), a/dx = 160,",
-              "the RHEO package.",
+              "at twice the wall time. The residual height is compared with M&M Table 6 on the front-",
+              "aligned clock (tau = T/sqrt 2); 'n/a' where the run predates that output. Not yet",
+              "here: a/dx = 160, the RHEO package.",
               "", "![dam break front](figures/dambreak_front.png)", "",
               "Figure: `python -m sphcast.validate` (docs/figures/dambreak_front.png).", ""]
     path.write_text("\n".join(L) + "\n")
