@@ -98,6 +98,8 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     }
     iarg += 1 + need;
   }
+  if (domain->dimension == 2 && vwall[2] != 0.0)
+    error->all(FLERR, "{}: velocity vz {} must be 0 in 2D", cmd, vwall[2]);
   if (model == MODEL_ADAMI && approach)
     error->all(FLERR, "{}: continuity approach belongs to model paper", cmd);
   if (model == MODEL_PAPER && noslip)
@@ -371,7 +373,7 @@ void FixSPHCastWall::set_normals()
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double n2 = src[i][0] * src[i][0] + src[i][1] * src[i][1] + src[i][2] * src[i][2];
-    if (!(n2 > 0.0)) {
+    if (!(n2 > 0.0) || !std::isfinite(n2)) {
       bad = 1;
       badtag = atom->tag[i];
       continue;
@@ -384,8 +386,8 @@ void FixSPHCastWall::set_normals()
   if (any) {
     tagint t;
     MPI_Allreduce(&badtag, &t, 1, MPI_LMP_TAGINT, MPI_MAX, world);
-    error->all(FLERR, "Fix sphcast/wall: normals {} is zero for wall particle {}", normals_name,
-               t);
+    error->all(FLERR, "Fix sphcast/wall: normals {} is zero or not finite for wall particle {}",
+               normals_name, t);
   }
 }
 
