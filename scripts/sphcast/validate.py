@@ -180,7 +180,10 @@ def write_markdown(res: dict, path: Path) -> None:
               "15-70 %). The sphcast error grows from a/dx = 20 to 80 (the simulated front arrives",
               "later than the experiment at finer resolution); at 80 sphcast and stock agree, stock",
               "at twice the wall time. The residual height is compared with M&M Table 6 on the front-",
-              "aligned clock (tau = T/sqrt 2); 'n/a' where the run predates that output. Not yet",
+              "aligned clock (tau = T/sqrt 2), from the fluid in the strip 0 < x < dx at the back wall;",
+              "the dynamic boundary particles (sph/stationary rows) hold the fluid more than dx off",
+              "the wall, so their strip is nearly empty and those height errors mean nothing (a wider",
+              "strip is the next step). 'n/a' where a run predates that output. Not yet",
               "here: a/dx = 160, the RHEO package.",
               "", "![dam break front](figures/dambreak_front.png)", "",
               "Figure: `python -m sphcast.validate` (docs/figures/dambreak_front.png).", ""]
