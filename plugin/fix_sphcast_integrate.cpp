@@ -13,6 +13,7 @@
 
 #include "fix_sphcast_integrate.h"
 
+#include "sphcast_group.h"
 #include "sphcast_parse.h"
 
 #include "atom.h"
@@ -159,18 +160,7 @@ void FixSPHCastIntegrate::init()
 
   if (shift_on) {
     // particle spacing from the particle volume m / rho0, averaged over the group
-    const int *type = atom->type;
-    const int *mask = atom->mask;
-    const double d = domain->dimension;
-    double loc[2] = {0.0, 0.0}, glob[2];
-    for (int i = 0; i < atom->nlocal; i++)
-      if (mask[i] & groupbit) {
-        const double m = atom->rmass ? atom->rmass[i] : atom->mass[type[i]];
-        loc[0] += std::pow(m / rho0[type[i]], 1.0 / d);
-        loc[1] += 1.0;
-      }
-    MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, world);
-    shift_dx = glob[1] > 0.0 ? glob[0] / glob[1] : 0.5 * h;
+    shift_dx = sphcast::mean_spacing(atom, groupbit, rho0, domain->dimension, world, 0.5 * h);
     shift_surface = domain->dimension == 3 ? 2.4 : 1.5;    // div r below this: free surface
   }
 

@@ -18,6 +18,7 @@
 #include "fix_sphcast_wall.h"
 
 #include "pair_sphcast.h"
+#include "sphcast_group.h"
 #include "sphcast_kernels.h"
 #include "sphcast_parse.h"
 #include "sphcast_physics.h"
@@ -404,21 +405,14 @@ void FixSPHCastWall::auto_normals()
   const int dim = domain->dimension;
   double **x = atom->x;
   const int *mask = atom->mask;
-  const int *type = atom->type;
   const int nlocal = atom->nlocal;
 
-  // spacing from the wall particles' volume
-  double loc[2] = {0.0, 0.0}, glob[2];
+  // spacing from the wall particles' volume; their positions for the lattice search
+  const double dx = mean_spacing(atom, groupbit, pair->rho0, dim, world, 0.0);
   std::vector<double> mine;
   for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit) {
-      const double m = atom->rmass ? atom->rmass[i] : atom->mass[type[i]];
-      loc[0] += std::pow(m / pair->rho0[type[i]], 1.0 / dim);
-      loc[1] += 1.0;
+    if (mask[i] & groupbit)
       for (int k = 0; k < 3; k++) mine.push_back(x[i][k]);
-    }
-  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, world);
-  const double dx = glob[0] / glob[1];
 
   // all wall positions on every rank (once, at setup)
   int nme = (int) mine.size();
