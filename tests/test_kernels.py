@@ -75,17 +75,25 @@ def test_derivative_matches_finite_difference(kind, dim):
 
 @pytest.mark.parametrize("kind", ["cubic", "wendland"])
 def test_gradient_antisymmetry(kind):
-    """grad_i W_ij = - grad_j W_ji for random pairs in 3D (exactly: one F per pair)."""
+    """grad_i W_ij = x_ij F(r) matches the finite-difference gradient of W(|x_i - x_j|) with
+    respect to x_i, and minus the one with respect to x_j (random pairs in 3D)."""
     rng = np.random.default_rng(3)
-    h = 1.0
-    for _ in range(50):
+    h, eps = 1.0, 1e-6
+    checked = 0
+    for _ in range(60):
         xi, xj = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
         r = np.linalg.norm(xi - xj)
-        if r >= 2 * h:
+        if not 0.05 < r < 1.95 * h:
             continue
-        gi = (xi - xj) * kern(kind, 3, 2, r, h)
-        gj = (xj - xi) * kern(kind, 3, 2, np.linalg.norm(xj - xi), h)
-        assert np.array_equal(gi, -gj)
+        g = (xi - xj) * kern(kind, 3, 2, r, h)
+        w = lambda a, b: float(kern(kind, 3, 0, np.linalg.norm(a - b), h))
+        e = np.eye(3) * eps
+        gi = np.array([(w(xi + e[k], xj) - w(xi - e[k], xj)) / (2 * eps) for k in range(3)])
+        gj = np.array([(w(xi, xj + e[k]) - w(xi, xj - e[k])) / (2 * eps) for k in range(3)])
+        assert np.allclose(g, gi, rtol=1e-5, atol=1e-8)
+        assert np.allclose(g, -gj, rtol=1e-5, atol=1e-8)
+        checked += 1
+    assert checked > 20
 
 
 def test_tait_round_trip_and_values():
