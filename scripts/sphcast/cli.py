@@ -17,6 +17,12 @@ def main(argv: list[str] | None = None) -> int:
     from .mould import add_parser as _add_mould
 
     _add_mould(sub)
+    from .fill import add_parser as _add_fill
+
+    _add_fill(sub)
+    from .batch import add_parser as _add_batch
+
+    _add_batch(sub)
     ps = sub.add_parser("plate-stl", help="write the bottom-gated plate cavity (STL, metres)")
     ps.add_argument("-o", "--output", default="plate.stl")
     ps.add_argument("--dim", nargs=2, action="append", default=[], metavar=("NAME", "MM"),
@@ -35,6 +41,14 @@ def main(argv: list[str] | None = None) -> int:
         from .mould import main as mould_main
 
         return mould_main(a)
+    if a.cmd == "fill":
+        from .fill import main as fill_main
+
+        return fill_main(a)
+    if a.cmd == "batch":
+        from .batch import main as batch_main
+
+        return batch_main(a)
     if a.cmd == "plate-stl":
         from .plate import write_plate_stl
 
