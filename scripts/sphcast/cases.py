@@ -189,3 +189,60 @@ def hydrostatic(model: str = "adami", dim: int = 2, ndx: int = 45, tend: float =
     return {"model": model, "dim": dim, "ndx": ndx, "rms_p": rms, "vmax": vmax,
             "inside": inside, "wall_s": wall, "n_fluid": int(fl.sum()),
             "y": y[fl], "p": P[fl], "x": x[fl, 0], **vars}
+
+
+# ---- metrics of a finished run, for drivers that run the deck themselves (sphcast batch) ----
+# The functions above run their deck and then measure; these measure only, from the arrays of
+# a run that is over, so that the batch runner (one LAMMPS per case, its own log, any rank
+# count) scores a case exactly as they do.
+
+def taylor_green_metrics(x: np.ndarray, v: np.ndarray, t: float, Re: float = 100.0) -> dict:
+    """Taylor-Green errors at time ``t`` from positions and velocities (n x 3) on [0,1]^2:
+    peak-speed error ``max|v| / exp(b t) - 1`` and mode-amplitude error (as taylor_green)."""
+    X, Y = x[:, 0], x[:, 1]
+    ue = -np.cos(2 * np.pi * X) * np.sin(2 * np.pi * Y)
+    ve = np.sin(2 * np.pi * X) * np.cos(2 * np.pi * Y)
+    decay = math.exp(-8 * math.pi**2 / Re * t)
+    amp = float((v[:, 0] * ue + v[:, 1] * ve).sum() / (ue * ue + ve * ve).sum())
+    vmax = float(np.sqrt((v[:, :2] ** 2).sum(1)).max())
+    return {"t": float(t), "vmax": vmax, "exact": decay, "vmax_err": vmax / decay - 1.0,
+            "amp_err": amp / decay - 1.0}
+
+
+def dambreak_metrics(x: np.ndarray, typ: np.ndarray, ndx: int, front_file) -> dict:
+    """Dam break scores from the final positions and types and the deck's ``${out}.front``
+    file (T Z H): front and residual-height errors against Martin & Moyce (as dambreak),
+    fluid particles past the first wall layer and the deepest overshoot in dx."""
+    a = 0.05715
+    dx = a / ndx
+    fl = x[typ == 1]
+    depth = np.max(np.concatenate([-fl[:, 0], fl[:, 0] - 5 * a, -fl[:, 1], [0.0]])) / dx
+    penetrated = int(((fl[:, 0] < -0.5 * dx) | (fl[:, 0] > 5 * a + 0.5 * dx)
+                      | (fl[:, 1] < -0.5 * dx)).sum())
+    out = {"n_water": int(len(fl)), "penetrated": penetrated, "overshoot_dx": float(depth)}
+    data = _read_columns(front_file)
+    out.update(front_errors(data[:, 0], data[:, 1], martin_moyce_front()))
+    if data.shape[1] > 2:
+        out.update(height_errors(data[:, 0] + out["clock_shift"], data[:, 2],
+                                 martin_moyce_front("height")))
+    out["T_end"] = float(data[-1, 0])
+    out["Z_end"] = float(data[-1, 1])
+    return out
+
+
+def hydrostatic_metrics(x: np.ndarray, v: np.ndarray, rho: np.ndarray, typ: np.ndarray,
+                        ndx: int) -> dict:
+    """Hydrostatic tank scores (as hydrostatic): RMS pressure error in rho0 g H over the fluid
+    deeper than 3 dx, max speed in sqrt(g H), fluid particles beyond the wall surfaces."""
+    H, g, rho0 = 0.9, 1.0, 1.0
+    c0 = 10.0 * math.sqrt(g * H)
+    B = rho0 * c0**2 / 7.0
+    dx = H / ndx
+    fl = typ == 1
+    P = B * ((rho / rho0) ** 7 - 1.0)
+    y = x[:, 1]
+    sel = fl & (y < H - 3 * dx)
+    rms = float(np.sqrt(((P[sel] - rho0 * g * (H - y[sel])) ** 2).mean()) / (rho0 * g * H))
+    vmax = float(np.sqrt((v[fl] ** 2).sum(1)).max() / math.sqrt(g * H))
+    inside = int(((x[fl, 0] < 0) | (x[fl, 0] > 2.0) | (y[fl] < 0)).sum())
+    return {"rms_p": rms, "vmax": vmax, "inside": inside, "n_fluid": int(fl.sum())}
