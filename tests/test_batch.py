@@ -43,8 +43,8 @@ def batch_cmd(*args) -> list[str]:
     return [sys.executable, "-m", "sphcast.batch", *map(str, args)]
 
 
-def batch(*args, timeout=120) -> subprocess.CompletedProcess:
-    return subprocess.run(batch_cmd(*args), cwd=ROOT, env=env(), capture_output=True,
+def batch(*args, timeout=120, cwd=ROOT) -> subprocess.CompletedProcess:
+    return subprocess.run(batch_cmd(*args), cwd=cwd, env=env(), capture_output=True,
                           text=True, timeout=timeout)
 
 
@@ -186,12 +186,13 @@ def test_case_identity_is_stable(tmp_path):
 
 
 def test_parallel_jobs(tmp_path):
-    """--jobs 2 runs two cases at once (their run intervals overlap pairwise) and each case
-    still ends with its own metrics."""
+    """--jobs 2 runs two cases at once (the sweep takes less than its cases one after the
+    other) and each case still ends with its own metrics; a relative --out is taken from the
+    current folder."""
     s = sleep_sweep(tmp_path, range(4), 0.6)
     out = tmp_path / "par"
     t0 = time.monotonic()
-    p = batch(s, "--out", out, "--jobs", "2")
+    p = batch(s.name, "--out", "par", "--jobs", "2", cwd=tmp_path)
     wall = time.monotonic() - t0
     assert p.returncode == 0, p.stderr
     ms = case_metrics(out)
@@ -288,3 +289,32 @@ def test_shipped_sweeps_parse(sweep):
     assert p.returncode == 0, p.stderr
     lines = [l for l in p.stdout.splitlines() if l]
     assert lines and len({l.split()[0] for l in lines}) == len(lines)
+
+
+def test_report_pareto(tmp_path):
+    """python -m sphcast.report on a results folder: the plot, the cheapest case per
+    tolerance and the Pareto front (cases no other beats in both time and error)."""
+    res = tmp_path / "results" / "toy"
+    res.mkdir(parents=True)
+    (res / "sweep.toml").write_text('name = "toy"\n')
+    cols = "case,group,deck,status,var:ndx,var:kernel,ref_error,wall_s,steps,particles,ns_per_pair,message"
+    pts = [("a", 20, "cubic", 0.04, 1.0), ("b", 40, "cubic", 0.02, 8.0),
+           ("c", 20, "wendland", 0.03, 1.5), ("d", 40, "wendland", 0.025, 12.0),
+           ("e", 80, "wendland", 0.008, 90.0)]
+    lines = [cols] + [f"{c},g,in.x,ok,{n},{k},{e},{w},100,1000,30," for c, n, k, e, w in pts]
+    lines.append("f,g,in.x,error,80,cubic,,,,,,Lost atoms")
+    (res / "summary.csv").write_text("\n".join(lines) + "\n")
+    out = tmp_path / "docs" / "accuracy-cost.md"
+    p = subprocess.run([sys.executable, "-m", "sphcast.report", str(res), "--out", str(out)],
+                       env=env(), capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    md = out.read_text()
+    assert (tmp_path / "docs" / "figures" / "accuracy_cost_toy.png").stat().st_size > 1000
+    table = md.split("### All cases")[1]
+    marked = {l.split("|")[1].strip() + " " + l.split("|")[2].strip()
+              for l in table.splitlines() if l.rstrip().endswith("| yes |")}
+    assert marked == {"g kernel=cubic 20", "g kernel=wendland 20", "g kernel=cubic 40",
+                      "g kernel=wendland 80"}
+    assert "| 0.01 | g kernel=wendland | 80 |" in md
+    assert "| kernel = wendland | cubic |" in md
+    assert "Lost atoms" in md

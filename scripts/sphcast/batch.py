@@ -416,6 +416,20 @@ def _thermo_header(log: Path) -> list[str] | None:
     return header
 
 
+def _machine() -> str:
+    import platform
+
+    cpu = ""
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{platform.machine()}, {os.cpu_count()} cores" + (f", {cpu}" if cpu else "")
+
+
 def _rank() -> int:
     for k in ("PMI_RANK", "PMIX_RANK", "OMPI_COMM_WORLD_RANK"):
         if k in os.environ:
@@ -446,7 +460,8 @@ def run_worker(case_dir: str | Path) -> int:
         args += ["-var", k, v]
     m: dict = {"case": spec["case"], "deck": spec["deck"], "group": spec["group"],
                "vars": spec["vars"], "metric": spec["metric"], "status": "ok", "message": "",
-               "attempt": attempt, "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+               "attempt": attempt, "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+               "machine": _machine()}
     t_start = time.perf_counter()
     wall = float("nan")
     lmp = None
@@ -681,7 +696,7 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
             cores = os.cpu_count() or 1
         jobs = max(1, cores // np_)
     launcher = [_mpirun(), "-np", str(np_)] if np_ > 1 else []
-    outdir = Path(out) if out else Path("results") / name
+    outdir = (Path(out) if out else Path("results") / name).absolute()
     cdir = outdir / "cases"
     cdir.mkdir(parents=True, exist_ok=True)
     write_atomic(outdir / "sweep.toml", Path(sweep).read_text())
@@ -734,8 +749,8 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
             m = json.loads(mf.read_text())
         else:   # the worker died without scoring the case: record why
             tail = _tail(d / "worker.out")
-            errl = [l for l in tail if "ERROR" in l]
-            msg = errl[-1].strip() if errl else why
+            errl = [l for l in tail if "ERROR" in l] or [l for l in tail[-1:] if l.strip()]
+            msg = f"{errl[-1].strip()} ({why})" if errl else why
             m = {"case": c.slug, "deck": c.deck, "group": c.group, "vars": c.vars,
                  "metric": c.metric, "status": status_if_missing,
                  "message": msg.removeprefix("ERROR: "), "message_detail": "\n".join(tail),
