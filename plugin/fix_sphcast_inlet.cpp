@@ -33,6 +33,7 @@
 #include "update.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -42,6 +43,7 @@ using namespace FixConst;
 enum { SHAPE_RECT = 0, SHAPE_DISC = 1 };
 
 static constexpr double LAYER_TOL = 1.0e-9;    // relative tolerance of the layer schedule
+static constexpr double MAX_PATCH_SITES = 1.0e7;    // lattice sites of one patch, at most
 
 /* ---------------------------------------------------------------------- */
 
@@ -49,7 +51,8 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), itype(0), dx(0.0), shape(SHAPE_RECT), size1(0.0), size2(0.0),
     flow_mode(0), vel(0.0), flow(0.0), until_volume(-1.0), until_time(-1.0), rho_in(-1.0),
     rho_given(0), t_layer(0.0), max_layers(-1), t0(0.0), layers_done(0), ninjected(0),
-    mass_injected(0.0), warned_lost(0)
+    mass_injected(0.0), warned_lost(0), held(0.0), nheld(0), warned_held(0), foot_r1(0.0),
+    foot_r2(0.0)
 {
   const std::string cmd = "Fix sphcast/inlet";
   if (narg < 15) utils::missing_cmd_args(FLERR, "fix sphcast/inlet", error);
@@ -60,9 +63,7 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
                domain->dimension);
 
   // TYPE dx DX shape rect|disc CX CY CZ NX NY NZ SIZE1 [SIZE2]
-  if (!utils::is_integer(arg[3]))
-    error->all(FLERR, "{}: atom type {} is not an integer", cmd, arg[3]);
-  itype = std::stoi(arg[3]);
+  itype = sphcast::parse_int(error, cmd, "atom type", arg[3]);
   if (itype < 1 || itype > atom->ntypes)
     error->all(FLERR, "{}: atom type {} is not within 1-{}", cmd, arg[3], atom->ntypes);
   if (strcmp(arg[4], "dx") != 0) error->all(FLERR, "{}: expected dx, not {}", cmd, arg[4]);
@@ -77,9 +78,13 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
     centre[k] = sphcast::parse_number(error, cmd, cname[k], arg[8 + k]);
     nrm[k] = sphcast::parse_number(error, cmd, nname[k], arg[11 + k]);
   }
-  const double nn = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
-  if (!(nn > 0.0))
+  // scaled by its largest component first, so that neither 1e200 nor 1e-200 components
+  // over- or underflow the length
+  const double nmax = std::max({std::fabs(nrm[0]), std::fabs(nrm[1]), std::fabs(nrm[2])});
+  if (!(nmax > 0.0))
     error->all(FLERR, "{}: normal {} {} {} is the zero vector", cmd, arg[11], arg[12], arg[13]);
+  for (int k = 0; k < 3; k++) nrm[k] /= nmax;
+  const double nn = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
   for (int k = 0; k < 3; k++) nrm[k] /= nn;
   size1 = sphcast::parse_number(error, cmd, shape == SHAPE_RECT ? "SIZE1" : "diameter", arg[14]);
   if (!(size1 > 0.0)) error->all(FLERR, "{}: size {} must be > 0", cmd, arg[14]);
@@ -156,7 +161,16 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
     t2[2] = nrm[0] * t1[1] - nrm[1] * t1[0];
   }
 
-  // the patch lattice: (s1, s2) offsets from the centre
+  // the patch lattice: (s1, s2) offsets from the centre; the sites examined are counted in
+  // double first, so that a dx far below the patch size is an error, not an int overflow or a
+  // loop over billions of sites
+  const double sites = shape == SHAPE_RECT
+      ? std::floor(size1 / dx + LAYER_TOL) * std::floor(size2 / dx + LAYER_TOL)
+      : 4.0 * std::pow(std::ceil(0.5 * size1 / dx) + 1.0, 2);
+  if (!(sites <= MAX_PATCH_SITES))
+    error->all(FLERR, "{}: the patch of size {} spans {:.3g} lattice sites of dx {} (at most {:g})",
+               cmd, shape == SHAPE_RECT ? fmt::format("{} x {}", arg[14], arg[15]) : arg[14],
+               sites, arg[5], MAX_PATCH_SITES);
   if (shape == SHAPE_RECT) {
     const int n1 = (int) std::floor(size1 / dx + LAYER_TOL);
     const int n2 = (int) std::floor(size2 / dx + LAYER_TOL);
@@ -202,7 +216,7 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
   nevery = 1;
   restart_global = 1;
   vector_flag = 1;
-  size_vector = 4;
+  size_vector = 5;
   global_freq = 1;
   extvector = 0;
 }
@@ -281,11 +295,66 @@ void FixSPHCastInlet::end_of_step()
    create the due layers (all ranks, the same list)
 ------------------------------------------------------------------------- */
 
+// Is a particle of the group where the due layers would go: within the patch footprint
+// (grown by dx/2) and less than dmax + dx/2 downstream of the patch plane, or anywhere
+// upstream of it? Free flow keeps the last layer about dx downstream (it left at V).
+bool FixSPHCastInlet::blocked(double dmax) const
+{
+  if (foot_r1 <= 0.0) {    // footprint of the lattice points, once
+    auto *self = const_cast<FixSPHCastInlet *>(this);
+    for (size_t p = 0; p < patch.size(); p += 2) {
+      if (shape == SHAPE_DISC) {
+        self->foot_r1 = std::max(foot_r1, std::sqrt(patch[p] * patch[p] + patch[p + 1] * patch[p + 1]));
+      } else {
+        self->foot_r1 = std::max(foot_r1, std::fabs(patch[p]));
+        self->foot_r2 = std::max(foot_r2, std::fabs(patch[p + 1]));
+      }
+    }
+    self->foot_r1 += 0.5 * dx;
+    self->foot_r2 += 0.5 * dx;
+  }
+  double **x = atom->x;
+  const int *mask = atom->mask;
+  const double smax = dmax + 0.5 * dx;
+  int flag = 0;
+  for (int i = 0; i < atom->nlocal && !flag; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double r[3] = {x[i][0] - centre[0], x[i][1] - centre[1], x[i][2] - centre[2]};
+    const double s = r[0] * nrm[0] + r[1] * nrm[1] + r[2] * nrm[2];
+    if (s >= smax) continue;
+    const double a1 = r[0] * t1[0] + r[1] * t1[1] + r[2] * t1[2];
+    const double a2 = r[0] * t2[0] + r[1] * t2[1] + r[2] * t2[2];
+    if (shape == SHAPE_DISC) flag = a1 * a1 + a2 * a2 <= foot_r1 * foot_r1;
+    else flag = std::fabs(a1) <= foot_r1 && std::fabs(a2) <= foot_r2;
+  }
+  int any = 0;
+  MPI_Allreduce(&flag, &any, 1, MPI_INT, MPI_MAX, world);
+  return any != 0;
+}
+
 void FixSPHCastInlet::inject()
 {
   const double t = current_time();
   const bigint due = layers_due(t);
   if (due <= 0) return;
+
+  // metal in front of the patch (a full sprue): hold the pour and shift the schedule so that
+  // the next layer is due now, at the patch; the volume stays count x dx^3
+  const double dmax = std::max(0.0, vel * (t - (t0 + (double) (layers_done + 1) * t_layer)));
+  if (blocked(dmax)) {
+    const double shift = t - (t0 + (double) (layers_done + 1) * t_layer);
+    if (shift > 0.0) {
+      t0 += shift;
+      held += shift;
+    }
+    nheld++;
+    if (!warned_held && comm->me == 0)
+      error->warning(FLERR, "Fix sphcast/inlet: metal in front of the patch at step {}: the "
+                     "pour is held until it moves on (f_{}[5] is the time held)",
+                     update->ntimestep, id);
+    warned_held = 1;
+    return;
+  }
 
   const int np = (int) (patch.size() / 2);
   const bigint ntotal = due * np;
@@ -367,7 +436,8 @@ double FixSPHCastInlet::compute_vector(int n)
   if (n == 0) return (double) ninjected;
   if (n == 1) return (double) ninjected * dx * dx * dx;
   if (n == 2) return mass_injected;
-  return (double) layers_done;
+  if (n == 3) return (double) layers_done;
+  return held;
 }
 
 /* ----------------------------------------------------------------------
@@ -376,12 +446,12 @@ double FixSPHCastInlet::compute_vector(int n)
 
 void FixSPHCastInlet::write_restart(FILE *fp)
 {
-  double list[5] = {t0, (double) layers_done, (double) ninjected, mass_injected,
-                    0.5 * patch.size()};
+  double list[7] = {t0, (double) layers_done, (double) ninjected, mass_injected,
+                    0.5 * patch.size(), held, (double) nheld};
   if (comm->me == 0) {
-    int size = 5 * sizeof(double);
+    int size = 7 * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), 5, fp);
+    fwrite(list, sizeof(double), 7, fp);
   }
 }
 
@@ -392,6 +462,8 @@ void FixSPHCastInlet::restart(char *buf)
   layers_done = (bigint) list[1];
   ninjected = (bigint) list[2];
   mass_injected = list[3];
+  held = list[5];
+  nheld = (bigint) list[6];
   if ((bigint) list[4] != (bigint) (patch.size() / 2) && comm->me == 0)
     error->warning(FLERR,
                    "Fix sphcast/inlet {}: the restart's patch had {} points, this one has {}; "

@@ -47,6 +47,12 @@ class FixSPHCastInlet : public Fix {
   bigint ninjected;
   double mass_injected;
   int warned_lost;
+  double held;          // time the pour was held back by metal in front of the patch
+  bigint nheld;         // steps held
+  int warned_held;
+  double foot_r1, foot_r2;      // footprint of the patch: half sizes (rect) or radius (disc)
+
+  bool blocked(double dmax) const;
 
   double current_time() const;
   bigint layers_due(double t) const;

@@ -183,6 +183,10 @@ void PairSPHCast::coeff(int narg, char **arg)
   if (!(c0_one > 0.0)) error->all(FLERR, "Pair_coeff sphcast: c0 {} must be > 0", arg[3]);
   if (!(mu_one >= 0.0)) error->all(FLERR, "Pair_coeff sphcast: mu {} must be >= 0", arg[4]);
   if (!(h_one > 0.0)) error->all(FLERR, "Pair_coeff sphcast: h {} must be > 0", arg[5]);
+  // B = rho0 c0^2 / gamma (gamma >= 1) must be a finite number, else every pressure is inf or nan
+  if (!std::isfinite(rho0_one * c0_one * c0_one))
+    error->all(FLERR, "Pair_coeff sphcast: rho0 c0^2 = {} x {}^2 is beyond the range of a double",
+               arg[2], arg[3]);
 
   int count = 0;
   for (int i = ilo; i <= ihi; i++) {

@@ -6,6 +6,7 @@
 
 #include "lammps.h"
 
+#include "compute_sphcast_fill.h"
 #include "fix_sphcast_inlet.h"
 #include "fix_sphcast_integrate.h"
 #include "fix_sphcast_wall.h"
@@ -31,6 +32,11 @@ static Fix *fix_sphcast_inlet_creator(LAMMPS *lmp, int argc, char **argv)
 static Fix *fix_sphcast_wall_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSPHCastWall(lmp, argc, argv);
+}
+
+static Compute *compute_sphcast_fill_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new ComputeSPHCastFill(lmp, argc, argv);
 }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -63,5 +69,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "sphcast/inlet";
   plugin.info = "sphcast: inlet patch injecting particles at a velocity or flow rate";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_inlet_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.style = "compute";
+  plugin.name = "sphcast/fill";
+  plugin.info = "sphcast: casting fill metrics (fill fraction, free surface, first arrival)";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_sphcast_fill_creator;
   (*reg)(&plugin, lmp);
 }

@@ -237,10 +237,10 @@ def test_plate_geometry(tmp_path, capsys):
     assert mesh.is_watertight and mesh.is_winding_consistent
     v = _named_volume_mm3(plate.DEFAULTS)
     assert abs(mesh.volume / MM**3 - v) < 0.01 * v
-    assert 30_000 < v < 34_000                             # about 32,000 particles at 1 mm
-    assert np.allclose(mesh.bounds / MM, [[0, -2, 0], [116, 8, 54]])
+    assert 30_000 < v < 37_000                             # about 36,000 particles at 1 mm
+    assert np.allclose(mesh.bounds / MM, [[0, -2, 0], [116, 8, 90]])
     inl = plate.inlet_patch()
-    assert np.allclose(inl["centre"], (0.111, 0.003, 0.054))
+    assert np.allclose(inl["centre"], (0.111, 0.003, 0.090))
     assert np.allclose(inl["size"], (0.010, 0.010)) and inl["normal"] == (0.0, 0.0, 1.0)
     assert abs(inl["cavity_volume"] - v * MM**3) < 1e-12
     # a named dimension changes the mesh
@@ -253,7 +253,7 @@ def test_plate_geometry(tmp_path, capsys):
     # plate-stl writes the same mesh (metres); the shipped inputs/casting/plate/plate.stl too
     stl = tmp_path / "plate.stl"
     assert cli(["plate-stl", "-o", str(stl)]) == 0
-    assert "32472.0 mm^3" in capsys.readouterr().out
+    assert "36072.0 mm^3" in capsys.readouterr().out
     for p in (stl, ROOT / "inputs" / "casting" / "plate" / "plate.stl"):
         m = trimesh.load(str(p), force="mesh")
         assert m.is_watertight

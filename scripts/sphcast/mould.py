@@ -67,6 +67,8 @@ class Mould:
     n_on_surface: int = 0         # sites exactly on the surface (made wall particles)
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     inverted: bool = False        # the mesh was inside-out and was flipped
+    boxes: list = field(default_factory=list)   # cavity cells merged into (lo, hi) boxes
+    n_opened: int = 0             # wall sites removed by --open boxes
 
     @property
     def n_wall(self) -> int:
@@ -151,9 +153,32 @@ def _lattice_axes(lo: np.ndarray, hi: np.ndarray, dx: float, layers: int, align:
     return origin, axes
 
 
+def merge_boxes(cells: np.ndarray) -> list[tuple[tuple[int, int, int], tuple[int, int, int]]]:
+    """Cover the True cells of a 3D bool array by disjoint boxes (greedy: grow along i, then
+    j, then k). Returns [(lo, hi)] with hi exclusive, in cell indices."""
+    free = cells.copy()
+    out = []
+    ni, nj, nk = free.shape
+    for i, j, k in zip(*np.nonzero(free)):
+        if not free[i, j, k]:
+            continue
+        i1 = i + 1
+        while i1 < ni and free[i1, j, k]:
+            i1 += 1
+        j1 = j + 1
+        while j1 < nj and free[i:i1, j1, k].all():
+            j1 += 1
+        k1 = k + 1
+        while k1 < nk and free[i:i1, j:j1, k1].all():
+            k1 += 1
+        free[i:i1, j:j1, k:k1] = False
+        out.append(((int(i), int(j), int(k)), (int(i1), int(j1), int(k1))))
+    return out
+
+
 def build_mould(mesh, dx: float, layers: int = 3,
                 fluid_box: tuple[float, float, float, float, float, float] | None = None,
-                align: str = "min") -> Mould:
+                align: str = "min", open_boxes=()) -> Mould:
     """Wall (and fluid) particles on the dx lattice for the closed cavity ``mesh``."""
     import trimesh
     from scipy import ndimage
@@ -210,6 +235,16 @@ def build_mould(mesh, dx: float, layers: int = 3,
                                   mode="constant", cval=0).ravel()
     wall = ~fluid_ok & (near | (distance <= layers * (1.0 + 1e-9)))
 
+    xs = origin + pts * dx
+    n_opened = 0
+    for ob in open_boxes or ():
+        b = np.asarray(ob, float).reshape(3, 2)
+        if np.any(b[:, 1] < b[:, 0]):
+            raise MouldError("--open needs xlo <= xhi, ylo <= yhi, zlo <= zhi")
+        inbox = np.all((xs >= b[:, 0]) & (xs <= b[:, 1]), axis=1)
+        n_opened += int(np.count_nonzero(wall & inbox))
+        wall &= ~inbox
+
     # normals into the cavity, in the query arrays' order
     qpos = np.full(len(pts), -1, dtype=np.int64)
     qpos[query] = np.arange(len(query))
@@ -228,7 +263,6 @@ def build_mould(mesh, dx: float, layers: int = 3,
     nrm[np.abs(nrm) < 1e-12] = 0.0
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
 
-    xs = origin + pts * dx
     if fluid_box is not None:
         b = np.asarray(fluid_box, float).reshape(3, 2)
         if np.any(b[:, 1] < b[:, 0]):
@@ -238,13 +272,52 @@ def build_mould(mesh, dx: float, layers: int = 3,
     else:
         fidx = np.zeros(0, dtype=np.int64)
 
+    # the cavity as boxes of whole cells [a, a+1]*dx around the interior sites
+    a0 = np.array([ax[0] for ax in axes], float)
+    boxes = [(origin + (a0 + np.array(lo)) * dx, origin + (a0 + np.array(hi)) * dx)
+             for lo, hi in merge_boxes(fluid_ok.reshape(shape))]
     x = np.concatenate([xs[fidx], xs[widx]])
     typ = np.concatenate([np.ones(len(fidx), int), np.full(len(widx), 2)])
     normal = np.concatenate([np.zeros((len(fidx), 3)), nrm])
     return Mould(dx=float(dx), layers=layers, x=x, type=typ, normal=normal,
                  cavity_volume=float(mesh.volume), n_capacity=int(fluid_ok.sum()),
                  n_on_surface=int(np.count_nonzero(on_surface & wall)), origin=origin,
-                 inverted=inverted)
+                 inverted=inverted, boxes=boxes, n_opened=n_opened)
+
+
+#: The cavity region reaches this many dx beyond the cells: up to the first wall layer.
+REGION_PAD_DEFAULT = 0.5
+
+
+def write_region(path: str | Path, mould: Mould, name: str = "cavity",
+                 pad: float = REGION_PAD_DEFAULT) -> None:
+    """A LAMMPS include file defining region NAME as the union of the cavity's cell boxes
+    (the lattice cells of the fluid capacity sites, merged; the cavity itself for a mesh
+    whose faces lie on cell faces), each box grown by ``pad*dx`` on every side. With the
+    default pad of 1/2 the region reaches the centres of the first wall layer: a fluid
+    particle outside it has passed a wall particle."""
+    if not (pad >= 0.0 and math.isfinite(pad)):
+        raise MouldError(f"--region-pad must not be negative (got {pad!r})")
+    if not mould.boxes:
+        raise MouldError("no interior lattice sites: the cavity region would be empty")
+    lines = [f"# sphcast mould: cavity as {len(mould.boxes)} boxes of dx = {mould.dx:.9g} cells",
+             f"# ({mould.n_capacity} cells, volume {mould.n_capacity * mould.dx**3:.9g}), "
+             f"each grown by {pad:g} dx"]
+    names = []
+    g = pad * mould.dx
+    boxes = [(np.asarray(lo) - g, np.asarray(hi) + g) for lo, hi in mould.boxes]
+    for k, (lo, hi) in enumerate(boxes):
+        nm = f"{name}_{k + 1}"
+        names.append(nm)
+        lines.append(f"region {nm} block {lo[0]:.10g} {hi[0]:.10g} {lo[1]:.10g} {hi[1]:.10g} "
+                     f"{lo[2]:.10g} {hi[2]:.10g} units box")
+    if len(names) == 1:
+        lines.append(f"region {name} block " + " ".join(
+            f"{boxes[0][0][k]:.10g} {boxes[0][1][k]:.10g}" for k in range(3))
+            + " units box")
+    else:
+        lines.append(f"region {name} union {len(names)} " + " ".join(names))
+    Path(path).write_text("\n".join(lines) + "\n")
 
 
 def write_data(path: str | Path, mould: Mould, rho0: float = RHO0_DEFAULT,
@@ -305,6 +378,8 @@ def summary_lines(mould: Mould, out: str) -> list[str]:
     ]
     if mould.n_on_surface:
         s.append(f"  {mould.n_on_surface} sites on the surface made wall particles")
+    if mould.n_opened:
+        s.append(f"  {mould.n_opened} wall sites removed by --open")
     if mould.inverted:
         s.append("  note: the mesh was inside-out; it was flipped")
     return s
@@ -313,7 +388,8 @@ def summary_lines(mould: Mould, out: str) -> list[str]:
 def make_mould(cavity: str, out: str, dx: float, layers: int = 3,
                fluid: list[float] | None = None, rho0: float = RHO0_DEFAULT,
                align: str = "min", margin: float = MARGIN_DEFAULT,
-               quiet: bool = False) -> Mould:
+               quiet: bool = False, open_boxes=(), region: str | None = None,
+               region_pad: float = REGION_PAD_DEFAULT) -> Mould:
     """Read ``cavity``, build the mould and write ``out``; MouldError on any problem."""
     if not (dx > 0.0 and math.isfinite(dx)):
         raise MouldError(f"--dx must be positive (got {dx!r})")
@@ -322,10 +398,15 @@ def make_mould(cavity: str, out: str, dx: float, layers: int = 3,
     if not (rho0 > 0.0 and math.isfinite(rho0)):
         raise MouldError(f"--rho0 must be positive (got {rho0!r})")
     mesh = load_cavity(cavity)
-    mould = build_mould(mesh, dx, layers, None if fluid is None else tuple(fluid), align)
+    mould = build_mould(mesh, dx, layers, None if fluid is None else tuple(fluid), align,
+                        open_boxes=open_boxes)
     write_data(out, mould, rho0=rho0, margin=margin, source=Path(cavity).name)
+    if region:
+        write_region(region, mould, pad=region_pad)
     if not quiet:
         print("\n".join(summary_lines(mould, out)))
+        if region:
+            print(f"  cavity region: {region} ({len(mould.boxes)} boxes)")
     return mould
 
 
@@ -335,7 +416,8 @@ def main(args) -> int:
         if args.margin < 0:
             raise MouldError("--margin must not be negative")
         make_mould(args.cavity, args.output, args.dx, args.layers, args.fluid, args.rho0,
-                   args.align, args.margin)
+                   args.align, args.margin, open_boxes=args.open or (), region=args.region,
+                   region_pad=args.region_pad)
     except MouldError as e:
         print(f"sphcast mould: error: {args.cavity}: {_one_line(e)}", file=sys.stderr)
         return 1
@@ -358,6 +440,14 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", required=True, help="data file to write")
     p.add_argument("--fluid", type=float, nargs=6, metavar=("XLO", "XHI", "YLO", "YHI",
                    "ZLO", "ZHI"), help="fill the interior sites in this box with fluid")
+    p.add_argument("--open", type=float, nargs=6, action="append", metavar=("XLO", "XHI",
+                   "YLO", "YHI", "ZLO", "ZHI"),
+                   help="remove the wall particles in this box (an opening, e.g. the inlet); "
+                   "repeatable")
+    p.add_argument("--region", metavar="FILE",
+                   help="also write a LAMMPS include file defining region 'cavity'")
+    p.add_argument("--region-pad", type=float, default=REGION_PAD_DEFAULT, metavar="P",
+                   help="grow the region's boxes by P*dx (default 0.5: to the first wall layer)")
     p.add_argument("--rho0", type=float, default=RHO0_DEFAULT,
                    help=f"density of every particle (default {RHO0_DEFAULT:g})")
     p.add_argument("--align", choices=["min", "centre"], default="min",

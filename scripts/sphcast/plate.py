@@ -43,7 +43,7 @@ DEFAULTS: dict[str, float] = {
     "runner_thickness": 6.0,   # y, model.md s6
     "sprue_width": 10.0,       # x, model.md s6
     "sprue_depth": 10.0,       # y, model.md s6
-    "sprue_height": 54.0,      # z, chosen ("about 50"): its top 2 mm above the plate top
+    "sprue_height": 90.0,      # z, chosen: its top 38 mm above the plate top (the head)
     "sprue_gap": 6.0,          # x, chosen: mould between the plate's right edge and the sprue
 }
 
