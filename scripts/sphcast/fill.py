@@ -1,13 +1,528 @@
-"""``sphcast fill CASE_DIR``: the casting main job (work in progress)."""
+"""``sphcast fill CASE``: run a casting fill deck with a progress bar and make its pictures.
+
+``CASE`` is a case folder holding one deck ``in.*`` (for example ``inputs/casting/plate``)
+or a deck file. The deck runs under ``lmp`` (``--np N``: ``mpirun -np N lmp``) with
+``-var out OUTDIR``; its thermo output drives a progress bar (fill %, simulated time, ETA).
+Afterwards the output folder holds, besides what the deck wrote (log, dumps, fill.txt,
+wall.arrival, restart files):
+
+* ``fill_sequence.png``: four instants of the fill, front view, coloured by speed
+  (like the paper's Fig. 4);
+* ``fill_curve.png``: fill fraction against time, with the ideal ``Q t / V``;
+* ``last_to_fill.png``: the first-arrival time of the metal on the front mould wall;
+* ``summary.json``: the fill metrics (fill time, mass, leaks, surface profiles).
+
+See docs/casting.md.
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: The instants of the fill-sequence strip: fractions of the plate volume filled.
+STRIP_FRACTIONS = (0.05, 0.2, 0.45, 0.8)
+#: Surface profiles are averaged over the frames within this plate fraction of an instant.
+PROFILE_WINDOW = 0.04
+
+
+class FillError(Exception):
+    """A problem with the case or its output; ``str()`` is the one-line reason."""
+
+
+# ---------------------------------------------------------------------------- running
+
+
+def find_deck(case: str | Path) -> Path:
+    """The deck of a case folder (its one ``in.*`` file) or the deck file itself. A relative
+    folder not found from the working directory is looked up in the installed inputs."""
+    p = Path(case)
+    if not p.exists():
+        from . import _HERE  # the package folder; inputs/ is installed beside it
+
+        alt = _HERE / p if not p.is_absolute() else p
+        if not alt.exists() and p.parts and p.parts[0] == "inputs":
+            alt = _HERE / "inputs" / Path(*p.parts[1:])
+        if not alt.exists():
+            raise FillError(f"{case}: no such case folder or deck")
+        p = alt
+    if p.is_dir():
+        decks = sorted(d for d in p.glob("in.*") if d.is_file())
+        if len(decks) != 1:
+            raise FillError(f"{case}: expected one deck in.* in the folder, found "
+                            f"{len(decks)}")
+        return decks[0].resolve()
+    return p.resolve()
+
+
+def deck_index_vars(deck: Path) -> dict[str, str]:
+    """The deck's ``variable NAME index VALUE`` defaults."""
+    out = {}
+    for line in deck.read_text().splitlines():
+        w = line.split("#", 1)[0].split()
+        if len(w) >= 4 and w[0] == "variable" and w[2] == "index":
+            out[w[1]] = " ".join(w[3:]).strip('"')
+    return out
+
+
+class Progress:
+    """A one-line progress bar on stderr (a line per 10 % when stderr is not a terminal)."""
+
+    def __init__(self, stream=None, width: int = 30):
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.width = width
+        self.t0 = time.monotonic()
+        self.last_decile = -1
+
+    def update(self, frac: float, text: str) -> None:
+        frac = min(max(frac, 0.0), 1.0)
+        el = time.monotonic() - self.t0
+        eta = el * (1.0 - frac) / frac if frac > 1e-3 else float("nan")
+        eta_s = "--:--" if not math.isfinite(eta) else _clock(eta)
+        n = int(round(frac * self.width))
+        line = (f"[{'#' * n}{'.' * (self.width - n)}] {100 * frac:5.1f}%  {text}  "
+                f"elapsed {_clock(el)}  ETA {eta_s}")
+        if self.tty:
+            self.stream.write("\r" + line + "\033[K")
+            self.stream.flush()
+        elif int(frac * 10) > self.last_decile:
+            self.last_decile = int(frac * 10)
+            self.stream.write(line + "\n")
+            self.stream.flush()
+
+    def done(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _clock(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1,
+             progress: bool = True) -> int:
+    """Run the deck with ``-var out OUT``; return LAMMPS' exit status. Thermo lines with
+    Time and c_fill[1] columns update the progress bar."""
+    from . import lmp_command, lmp_env
+
+    out.mkdir(parents=True, exist_ok=True)
+    vars_ = dict(variables)
+    vars_["out"] = str(out)
+    dvars = deck_index_vars(deck)
+    if "stl" in dvars and "stl" not in variables:
+        stl = Path(dvars["stl"])
+        if not stl.is_absolute() and not stl.exists():
+            # the deck's default is relative to the source tree: use the deck's own folder
+            cand = deck.parent / stl.name
+            if cand.exists():
+                vars_["stl"] = str(cand)
+    cmd = lmp_command() + ["-in", str(deck), "-log", str(out / "log.lammps"), "-nocite"]
+    for k, v in vars_.items():
+        cmd += ["-var", k, str(v)]
+    if np_ranks > 1:
+        mpirun = Path(sys.executable).parent / "mpirun"
+        if not mpirun.exists():
+            mpirun = shutil.which("mpirun")
+            if not mpirun:
+                raise FillError("--np needs mpirun (the MPICH wheel's, beside python)")
+        cmd = [str(mpirun), "-np", str(np_ranks)] + cmd
+    env = lmp_env()
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
+    bar = Progress() if progress else None
+    tend = None
+    cols = None
+    screen = open(out / "screen.txt", "w")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env, bufsize=1)
+    try:
+        for line in proc.stdout:
+            screen.write(line)
+            w = line.split()
+            if line.startswith("sphcast fill: tend"):
+                tend = float(w[-1])
+            elif w and w[0] == "Step" and "Time" in w:
+                cols = {name: k for k, name in enumerate(w)}
+            elif cols and len(w) == len(cols) and w[0].isdigit() and bar and tend:
+                try:
+                    t = float(w[cols["Time"]])
+                    fc = cols.get("v_fill", cols.get("c_fill[1]"))
+                    fill = float(w[fc]) if fc is not None else float("nan")
+                except ValueError:
+                    continue
+                bar.update(t / tend, f"fill {100 * fill:5.1f}%  t {t:.3f}/{tend:.3f} s")
+            elif line.startswith("ERROR"):
+                sys.stderr.write(("\n" if bar and bar.tty else "") + line)
+        rc = proc.wait()
+    except KeyboardInterrupt:
+        proc.terminate()
+        proc.wait()
+        raise
+    finally:
+        screen.close()
+        if bar:
+            bar.done()
+    return rc
+
+
+# ---------------------------------------------------------------------------- reading
+
+
+def _step_of(path: Path) -> int:
+    m = re.search(r"\.(\d+)\.dump$", path.name)
+    return int(m.group(1)) if m else -1
+
+
+def read_frames(out: Path):
+    """The metal dump frames in time order: a list of dicts (step, time, id, x (n,3),
+    v (n,3)), read with MDAnalysis' LAMMPS dump reader (one file per frame: the number of
+    atoms grows)."""
+    import warnings
+
+    import MDAnalysis as mda
+
+    files = sorted(out.glob("metal.*.dump"), key=_step_of)
+    frames = []
+    for f in files:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if _natoms(f) == 0:
+                continue
+            u = mda.Universe(str(f), format="LAMMPSDUMP", lammps_coordinate_convention="unscaled")
+        ts = u.trajectory[0]
+        # MDAnalysis moves the box origin to 0 (positions - box lo); the units pass through
+        x = np.array(ts.positions, dtype=float) + _box_lo(f)
+        v = np.array(ts.velocities, dtype=float) if ts.has_velocities else np.zeros_like(x)
+        frames.append({"step": _step_of(f), "file": f, "id": np.array(u.atoms.ids), "x": x,
+                       "v": v})
+    return frames
+
+
+def _box_lo(f: Path) -> np.ndarray:
+    """The lower box bounds of a dump frame (MDAnalysis reports positions from them)."""
+    with open(f) as fh:
+        for line in fh:
+            if line.startswith("ITEM: BOX BOUNDS"):
+                return np.array([float(next(fh).split()[0]) for _ in range(3)])
+    return np.zeros(3)
+
+
+def _natoms(f: Path) -> int:
+    with open(f) as fh:
+        for line in fh:
+            if line.startswith("ITEM: NUMBER OF ATOMS"):
+                return int(next(fh))
+    return 0
+
+
+def read_fill(out: Path) -> np.ndarray:
+    """fill.txt as an array: time, fill, mass_in, vsurf_max, frac_fast, outside,
+    mass_injected, atoms, pour_held."""
+    p = out / "fill.txt"
+    if not p.exists():
+        raise FillError(f"{p}: missing (did the run start?)")
+    a = np.loadtxt(p, comments="#", ndmin=2)
+    return a
+
+
+def frame_times(out: Path, frames) -> np.ndarray:
+    """The simulated time of each frame, from the step-time pairs in fill.txt and the log."""
+    st = _step_time_table(out)
+    steps = np.array([fr["step"] for fr in frames], float)
+    return np.interp(steps, st[:, 0], st[:, 1])
+
+
+def _step_time_table(out: Path) -> np.ndarray:
+    """(step, time) from the thermo lines of the log."""
+    rows = []
+    cols = None
+    log = out / "log.lammps"
+    for line in log.read_text(errors="replace").splitlines():
+        w = line.split()
+        if w and w[0] == "Step" and "Time" in w:
+            cols = {n: k for k, n in enumerate(w)}
+        elif cols and len(w) == len(cols) and w[0].isdigit():
+            try:
+                rows.append((float(w[0]), float(w[cols["Time"]])))
+            except ValueError:
+                pass
+        elif w and w[0] == "Loop":
+            cols = None
+    if not rows:
+        raise FillError(f"{log}: no thermo output")
+    a = np.array(sorted(set(rows)))
+    return a
+
+
+def read_arrival(out: Path) -> np.ndarray:
+    """wall.arrival: id type x y z arrival (arrival -1: never reached)."""
+    p = out / "wall.arrival"
+    if not p.exists():
+        raise FillError(f"{p}: missing (the run did not finish)")
+    lines = p.read_text().splitlines()
+    k = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
+    return np.loadtxt(lines[k + 1:], ndmin=2)
+
+
+# ---------------------------------------------------------------------------- analysis
+
+
+def plate_box(**dims) -> tuple[np.ndarray, np.ndarray]:
+    """The plate (casting) part of the plate mould, metres."""
+    from .plate import parts
+
+    p = parts(**dims)[0]
+    return np.asarray(p.lo) * 1e-3, np.asarray(p.hi) * 1e-3
+
+
+def plate_fraction(x: np.ndarray, dx: float, lo, hi) -> float:
+    """Fraction of the plate's volume holding metal (particle count x dx^3 / volume)."""
+    inside = np.all((x >= lo) & (x <= hi), axis=1)
+    return float(inside.sum() * dx**3 / np.prod(np.asarray(hi) - np.asarray(lo)))
+
+
+def surface_profile(x: np.ndarray, dx: float, lo, hi, nbins: int = 10):
+    """Free-surface height of the metal in the plate per x bin: the equivalent height of
+    the metal in the bin's column, z_lo + count dx^3 / (bin width x thickness). Returns bin
+    centres and heights above the plate's bottom (m)."""
+    lo, hi = np.asarray(lo), np.asarray(hi)
+    inside = np.all((x >= lo) & (x <= hi), axis=1)
+    xs = x[inside, 0]
+    edges = np.linspace(lo[0], hi[0], nbins + 1)
+    cnt, _ = np.histogram(xs, bins=edges)
+    width = edges[1] - edges[0]
+    height = cnt * dx**3 / (width * (hi[1] - lo[1]))
+    return 0.5 * (edges[1:] + edges[:-1]), height
+
+
+def middle_minus_sides(heights: np.ndarray) -> float:
+    """Mean height of the middle fifth of the bins minus the mean of the outer fifth each
+    side (positive: higher in the middle)."""
+    n = len(heights)
+    k = max(1, n // 5)
+    mid = heights[(n - k) // 2:(n - k) // 2 + k]
+    sides = np.concatenate([heights[:k], heights[-k:]])
+    return float(mid.mean() - sides.mean())
+
+
+def choose_instants(fracs: np.ndarray, targets=STRIP_FRACTIONS) -> list[int]:
+    """Index of the first frame reaching each plate fill fraction (the last frame if none)."""
+    out = []
+    for t in targets:
+        k = np.flatnonzero(fracs >= t)
+        out.append(int(k[0]) if len(k) else len(fracs) - 1)
+    return out
+
+
+def analyse(out: Path, dx: float, q: float | None = None, volume: float | None = None) -> dict:
+    """Fill metrics and the surface profiles at the strip's instants (summary.json)."""
+    from .plate import cavity_volume
+
+    volume = volume or cavity_volume()
+    fill = read_fill(out)
+    t, f = fill[:, 0], fill[:, 1]
+    frames = read_frames(out)
+    times = frame_times(out, frames)
+    lo, hi = plate_box()
+    pf = np.array([plate_fraction(fr["x"], dx, lo, hi) for fr in frames])
+    inst = choose_instants(pf)
+    profiles = []
+    for k, target in zip(inst, STRIP_FRACTIONS):
+        # the profile averaged over the frames within PROFILE_WINDOW of the instant's plate
+        # fraction (a splashing surface is noisy frame to frame)
+        near = [j for j in range(len(frames)) if abs(pf[j] - target) <= PROFILE_WINDOW] or [k]
+        hs = [surface_profile(frames[j]["x"], dx, lo, hi)[1] for j in near]
+        xc = surface_profile(frames[k]["x"], dx, lo, hi)[0]
+        hgt = np.mean(hs, axis=0)
+        profiles.append({"time": float(times[k]), "plate_fraction": float(pf[k]),
+                         "frames_averaged": len(near),
+                         "x": xc.tolist(), "height": hgt.tolist(),
+                         "middle_minus_sides": middle_minus_sides(hgt)})
+    reached = np.flatnonzero(f >= 0.99)
+    s = {
+        "dx": dx,
+        "cavity_volume": volume,
+        "flow_rate": q,
+        "ideal_fill_time": volume / q if q else None,
+        "fill_time_99": float(t[reached[0]]) if len(reached) else None,
+        "final_time": float(t[-1]),
+        "final_fill": float(f[-1]),
+        "mass_inside": float(fill[-1, 2]),
+        "mass_injected": float(fill[-1, 6]),
+        "max_outside": int(fill[:, 5].max()),
+        "max_vsurf_plate": float(fill[:, 3].max()),
+        "max_frac_fast_plate": float(fill[:, 4].max()),
+        "pour_held": float(fill[-1, 8]) if fill.shape[1] > 8 else 0.0,
+        "instants": profiles,
+    }
+    if q:
+        # mass against rho0 Q t while the inlet runs (t < V/Q)
+        run = t < 0.95 * volume / q
+        if run.any():
+            k = np.flatnonzero(run)[-1]
+            s["mass_check_time"] = float(t[k])
+            s["mass_injected_at"] = float(fill[k, 6])
+    return s
+
+
+# ---------------------------------------------------------------------------- pictures
+
+
+def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
+    """fill_sequence.png, fill_curve.png, last_to_fill.png and summary.json in ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plate import cavity_volume, parts
+
+    volume = cavity_volume()
+    s = analyse(out, dx, q, volume)
+    frames = read_frames(out)
+    times = frame_times(out, frames)
+    lo, hi = plate_box()
+    pf = np.array([plate_fraction(fr["x"], dx, lo, hi) for fr in frames])
+    inst = choose_instants(pf)
+    boxes = parts()
+    cmd = f"sphcast fill (output {out.name})"
+
+    # the fill sequence: front view (x-z), coloured by speed
+    fig, axs = plt.subplots(1, 4, figsize=(16, 3.6), constrained_layout=True)
+    vmax = 1.0
+    for ax, k, lab in zip(axs, inst, ("t1", "t2", "t3", "t4")):
+        fr = frames[k]
+        sp = np.linalg.norm(fr["v"], axis=1)
+        for b in boxes:
+            ax.add_patch(plt.Rectangle((b.lo[0] * 1e-3, b.lo[2] * 1e-3),
+                                       (b.hi[0] - b.lo[0]) * 1e-3, (b.hi[2] - b.lo[2]) * 1e-3,
+                                       fill=False, lw=0.6, ec="0.5"))
+        order = np.argsort(fr["x"][:, 1])  # front (small y) drawn last
+        sc = ax.scatter(fr["x"][order[::-1], 0], fr["x"][order[::-1], 2], c=sp[order[::-1]],
+                        s=4 if dx >= 0.0015 else 1, cmap="turbo", vmin=0.0, vmax=vmax,
+                        linewidths=0)
+        ax.set_title(f"{lab}: t = {times[k]:.2f} s, plate {100 * pf[k]:.0f}% full")
+        ax.set_aspect("equal")
+        ax.set_xlim(-0.004, 0.120)
+        ax.set_ylim(-0.004, 0.058)
+        ax.set_xlabel("x (m)")
+    axs[0].set_ylabel("z (m)")
+    fig.colorbar(sc, ax=axs, label="speed (m/s)", shrink=0.8)
+    fig.suptitle(f"Bottom-gated plate, dx = {dx * 1e3:g} mm: fill sequence (front view). "
+                 f"Made by: {cmd}", fontsize=9)
+    fig.savefig(out / "fill_sequence.png", dpi=110)
+    plt.close(fig)
+
+    # the fill curve
+    fill = read_fill(out)
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    ax.plot(fill[:, 0], fill[:, 1], label="fill fraction (compute sphcast/fill)")
+    if q:
+        tt = np.linspace(0, fill[-1, 0], 50)
+        ax.plot(tt, np.minimum(q * tt / volume, 1.0), "k--", lw=0.8, label="Q t / V")
+    ax.plot(times, pf, ".", ms=3, label="plate fraction (dumps)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("fraction filled")
+    ax.legend()
+    ax.set_title(f"Fill curve, dx = {dx * 1e3:g} mm\nMade by: {cmd}", fontsize=9)
+    fig.savefig(out / "fill_curve.png", dpi=110)
+    plt.close(fig)
+
+    # last to fill: first arrival on the front wall (the wall layer next to y = 0)
+    try:
+        arr = read_arrival(out)
+    except FillError:
+        arr = None
+    if arr is not None and len(arr):
+        y = arr[:, 3]
+        ymin_cav = min(b.lo[1] for b in boxes) * 1e-3
+        front = (y < 0.0) & (y > -dx)          # the first layer in front of the plate
+        sel = arr[front]
+        fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
+        got = sel[:, 5] >= 0
+        ax.scatter(sel[~got, 2], sel[~got, 4], c="0.8", s=6, marker="s", linewidths=0,
+                   label="never reached")
+        sc = ax.scatter(sel[got, 2], sel[got, 4], c=sel[got, 5], s=6, marker="s",
+                        cmap="viridis", linewidths=0)
+        fig.colorbar(sc, ax=ax, label="first arrival of metal (s)")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("z (m)")
+        ax.set_title(f"Last to fill: first arrival on the front mould wall (y = -dx/2), "
+                     f"dx = {dx * 1e3:g} mm\nMade by: {cmd}", fontsize=9)
+        fig.savefig(out / "last_to_fill.png", dpi=110)
+        plt.close(fig)
+        if got.any():
+            k = np.argmax(np.where(got, sel[:, 5], -1))
+            s["last_to_fill"] = {"x": float(sel[k, 2]), "z": float(sel[k, 4]),
+                                 "time": float(sel[k, 5])}
+        s["front_wall_never_reached"] = int((~got).sum())
+        del ymin_cav
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(s, indent=1))
+    os.replace(tmp, out / "summary.json")
+    return s
+
+
+# ---------------------------------------------------------------------------- CLI
+
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("fill", help="run a casting fill case and make its pictures")
-    p.add_argument("case")
+    p = sub.add_parser("fill", help="run a casting fill case with a progress bar and pictures",
+                       description="Run a casting deck (a case folder's in.* file) and make "
+                       "the fill-sequence strip, the fill curve and the last-to-fill map.")
+    p.add_argument("case", help="case folder (e.g. inputs/casting/plate) or deck file")
+    p.add_argument("-o", "--out", help="output folder (default: <case>_out, e.g. plate_out)")
+    p.add_argument("-var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"),
+                   help="a deck variable (e.g. -var dx 0.001)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks (mpirun -np N; default 1)")
+    p.add_argument("--no-pictures", action="store_true", help="run only")
+    p.add_argument("--pictures-only", action="store_true",
+                   help="only remake the pictures of an existing output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def main(args) -> int:
-    print("sphcast fill: error: not implemented yet")
-    return 1
+    try:
+        deck = find_deck(args.case)
+        name = deck.name[3:] if deck.name.startswith("in.") else deck.stem
+        out = Path(args.out or f"{name}_out").resolve()
+        if args.np < 1:
+            raise FillError(f"--np must be at least 1 (got {args.np})")
+        dvars = deck_index_vars(deck)
+        variables = dict(args.var)
+        for k in variables:
+            if k not in dvars and k != "out":
+                raise FillError(f"-var {k}: the deck {deck.name} has no variable {k} "
+                                f"(it has: {', '.join(sorted(dvars))})")
+        dx = float(variables.get("dx", dvars.get("dx", "nan")))
+        q = float(variables.get("Q", dvars.get("Q", "nan")))
+        if not args.pictures_only:
+            print(f"sphcast fill: {deck} -> {out}" + (f" on {args.np} ranks" if args.np > 1 else ""),
+                  file=sys.stderr)
+            rc = run_case(deck, out, variables, args.np, progress=not args.quiet)
+            if rc != 0:
+                raise FillError(f"LAMMPS stopped with status {rc}; see {out / 'log.lammps'}")
+        if not args.no_pictures:
+            s = make_pictures(out, dx, q if math.isfinite(q) else None)
+            ft = s.get("fill_time_99")
+            print(f"sphcast fill: fill {100 * s['final_fill']:.1f}% at t = {s['final_time']:.3f} s"
+                  + (f"; 99% at {ft:.3f} s (V/Q = {s['ideal_fill_time']:.3f} s)" if ft else "")
+                  + f"; particles outside the mould (max): {s['max_outside']}", file=sys.stderr)
+            print(f"sphcast fill: pictures in {out}: fill_sequence.png fill_curve.png "
+                  "last_to_fill.png summary.json", file=sys.stderr)
+    except FillError as e:
+        print(f"sphcast fill: error: {e}", file=sys.stderr)
+        return 1
+    return 0
