@@ -223,3 +223,78 @@ def test_wall_auto_normals_without_cavity():
     """A wall that fills its own bounding box has no cavity side: a clear error."""
     expect_error(WALLBOX + ["fix w wall sphcast/wall fluid", "run 0"],
                  ["Fix sphcast/wall", "normals auto", "no cavity side", "normals NAME"])
+
+
+# ---------------------------------------------------------------- found by tests/test_fuzz.py
+# Each of these crashed LAMMPS (an uncaught std::out_of_range from std::stod, std::stoi or
+# utils::bounds aborts the process) or was silently accepted before the parser caught it.
+INLET_SETUP = [
+    "units si", "dimension 3", "atom_style sph", "boundary f f f",
+    "region box block -0.006 0.006 -0.006 0.006 -0.04 0.002", "create_box 1 box",
+    "mass 1 1e-6", "pair_style sphcast kernel wendland viscosity none",
+    "pair_coeff 1 1 1000 10 0 0.0013", "group metal type 1",
+]
+INLET = "fix in metal sphcast/inlet"
+
+BEYOND_DOUBLE_CASES = [  # one value beyond the range of a double per command
+    (BOX, "pair_style sphcast kernel cubic pb 1e400", ["Pair style sphcast", "pb", "1e400"]),
+    (BOX + ["pair_style sphcast kernel cubic"], "pair_coeff 1 1 1000 10 1e-3 -1e999",
+     ["Pair_coeff sphcast", "h", "-1e999"]),
+    (PAIR, "fix int all sphcast/integrate dt/cfl 0.25 dt/max 1e400",
+     ["Fix sphcast/integrate", "dt/max", "1e400"]),
+    (WALLBOX, "fix w wall sphcast/wall fluid velocity 1e400 0 0",
+     ["Fix sphcast/wall", "velocity", "1e400"]),
+    (INLET_SETUP, f"{INLET} 1 dx 1e400 shape disc 0 0 0 0 0 -1 0.008 velocity 1",
+     ["Fix sphcast/inlet", "dx", "1e400"]),
+]
+
+
+@pytest.mark.parametrize("setup,cmd,words", BEYOND_DOUBLE_CASES,
+                         ids=[c[1] for c in BEYOND_DOUBLE_CASES])
+def test_value_beyond_double_range(setup, cmd, words):
+    expect_error(setup + [cmd], words + ["beyond the range of a double"])
+
+
+@pytest.mark.parametrize("types", ["1*99999999999999999999", "1*1*1", "*1*", "1**"])
+def test_pair_coeff_bad_type_range(types):
+    """utils::bounds threw on the first (abort) and read 1*1*1 as 1*1 (accepted)."""
+    expect_error(BOX + ["pair_style sphcast kernel cubic", f"pair_coeff {types} 1 1000 10 1e-3 0.0012"],
+                 ["Pair_coeff sphcast", f"atom type {types}", "1-2"])
+
+
+def test_pair_coeff_b_beyond_double_range():
+    """B = rho0 c0^2 / gamma overflowed to inf: every pressure inf or nan, without a word."""
+    expect_error(BOX + ["pair_style sphcast kernel cubic", "pair_coeff * * 1000 1e200 1e-3 0.0012"],
+                 ["Pair_coeff sphcast", "rho0 c0^2", "1000 x 1e200^2", "beyond the range"])
+
+
+def test_inlet_type_beyond_int_range():
+    expect_error(INLET_SETUP + [f"{INLET} 99999999999 dx 0.001 shape disc 0 0 0 0 0 -1 0.008 "
+                                "velocity 1"],
+                 ["Fix sphcast/inlet", "atom type 99999999999", "beyond the range of an int"])
+
+
+@pytest.mark.parametrize("patch", ["shape disc 0 0 0 0 0 -1 0.008", "shape rect 0 0 0 0 0 -1 0.006 0.004"])
+def test_inlet_patch_too_many_sites(patch):
+    """dx far below the patch: an error, not an int overflow or a loop over 1e14 sites."""
+    expect_error(INLET_SETUP + [f"{INLET} 1 dx 1e-9 {patch} velocity 1"],
+                 ["Fix sphcast/inlet", "lattice sites of dx 1e-9", "at most 1e+07"])
+
+
+@pytest.mark.parametrize("scale", ["1e200", "1e-200"])
+def test_inlet_normal_of_huge_or_tiny_components(scale):
+    """The normal's length overflowed (1e200: a zero normal, every layer stacked at the centre
+    with zero velocity, accepted) or underflowed (1e-200: 'the zero vector')."""
+    import numpy as np
+    from conftest import gather, lmp
+
+    l = lmp()
+    for c in INLET_SETUP + ["neighbor 0.0003 bin", "timestep 3.25e-5",
+                            "fix int metal sphcast/integrate",
+                            f"{INLET} 1 dx 0.001 shape disc 0 0 0 {scale} 0 -{scale} 0.004 "
+                            "velocity 40", "run 3"]:
+        l.command(c)
+    v = gather(l, "v", 3)
+    l.close()
+    assert len(v) > 0
+    assert np.allclose(v, 40.0 * np.array([1.0, 0.0, -1.0]) / np.sqrt(2.0), rtol=1e-14, atol=0)

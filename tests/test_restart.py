@@ -97,3 +97,91 @@ def test_restart_with_walls_continues_exactly(tmp_path):
     got = state(l)
     l.close()
     close(ref, got, tol=1e-11)
+
+
+# ------------------------------------------------------------------ every fix, 200 = 100 + 100
+def full_state(l):
+    """x, v, rho and (the leap-frog's force-time input) f, by atom ID."""
+    return [gather(l, "x", 3), gather(l, "v", 3), gather(l, "rho", 1), gather(l, "f", 3)]
+
+
+def tank_tail(model):
+    """What the tank deck re-specifies after read_restart (pair and fixes), the deck's values
+    printed as it prints them (%.15g)."""
+    dx = 0.9 / 12
+    c0, h = f"{10 * 0.9 ** 0.5:.15g}", f"{1.2 * dx:.15g}"
+    return [f"pair_style sphcast kernel cubic", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
+            f"neighbor {0.3 * dx} bin",
+            "neigh_modify every 1 delay 0 check yes exclude group wall wall",
+            "variable gmag equal \"(time<1.0)*0.5*(sin((time-0.5)*PI)+1.0) + (time>=1.0)\"",
+            "fix grav water gravity v_gmag vector 0 -1 0",
+            "fix int water sphcast/integrate dt/cfl 0.25",
+            f"fix wall wall sphcast/wall water model {model}"]
+
+
+@pytest.mark.parametrize("model", ["paper", "adami"])
+def test_restart_with_walls_200_steps(tmp_path, model):
+    """fix sphcast/integrate (adaptive step) + fix sphcast/wall (auto normals, P_b, the g of
+    the last force call): 200 steps straight and 100 + restart + 100 agree to 1e-12."""
+    deck = INPUTS / "hydrostatic" / "in.hydrostatic"
+    v = {"ndx": 12, "steps": 200, "model": model}
+    l = lmp(v)
+    l.file(str(deck))
+    ref = full_state(l) + [np.array([l.get_thermo("time")])]
+    l.close()
+
+    rf = str(tmp_path / "tank.restart")
+    l = lmp(dict(v, steps=100))
+    l.file(str(deck))
+    l.command(f"write_restart {rf}")
+    l.close()
+    l = lmp()
+    l.command(f"read_restart {rf}")
+    for c in tank_tail(model) + ["run 100"]:
+        l.command(c)
+    got = full_state(l) + [np.array([l.get_thermo("time")])]
+    l.close()
+    assert np.abs(ref[1]).max() > 1e-4    # the water moved (gravity ramps up from zero)
+    close(ref, got)
+
+
+def test_restart_with_inlet_200_steps(tmp_path):
+    """fix sphcast/inlet (schedule origin, layer and particle counters, injected mass) with
+    fix sphcast/integrate: 200 steps straight and 100 + restart + 100 give the same atoms
+    (IDs), positions, velocities, densities and counters to 1e-12."""
+    dx, h, c0 = 0.001, 0.0013, 10.0
+    setup = [
+        "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
+        "region box block -0.006 0.006 -0.006 0.006 -0.04 0.002", "create_box 1 box",
+        f"mass 1 {1000.0 * dx**3!r}"]
+    tail = [f"pair_style sphcast kernel wendland", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
+            f"neighbor {0.3 * dx!r} bin", "neigh_modify every 1 delay 0 check yes",
+            "fix grav metal gravity 9.81 vector 0 0 -1",
+            "fix int metal sphcast/integrate dt/cfl 0.25",
+            f"fix in metal sphcast/inlet 1 dx {dx} shape disc 0 0 0 0 0 -1 0.008 velocity 0.4"]
+    first = setup + [f"timestep {0.25 * h / c0!r}", "group metal type 1"] + tail
+
+    def counters(l):
+        return np.array([l.extract_fix("in", 0, 1, i) for i in range(4)])
+
+    l = lmp()
+    for c in first + ["run 200"]:
+        l.command(c)
+    ref = full_state(l) + [gather(l, "id", 1), counters(l), np.array([l.get_thermo("time")])]
+    l.close()
+
+    rf = str(tmp_path / "inlet.restart")
+    l = lmp()
+    for c in first + ["run 100", f"write_restart {rf}"]:
+        l.command(c)
+    n100 = l.get_natoms()
+    l.close()
+    l = lmp()
+    l.command(f"read_restart {rf}")
+    for c in tail + ["run 100"]:
+        l.command(c)
+    got = full_state(l) + [gather(l, "id", 1), counters(l), np.array([l.get_thermo("time")])]
+    l.close()
+    assert 0 < n100 < len(ref[0])    # layers entered before and after the restart
+    assert len(got[0]) == len(ref[0])
+    close(ref, got)
