@@ -32,6 +32,7 @@
 #include "region.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -43,7 +44,7 @@ using namespace sphcast;
 ComputeSPHCastFill::ComputeSPHCastFill(LAMMPS *lmp, int narg, char **arg) :
     Compute(lmp, narg, arg), vcrit(0.5), arrival_r(0.0), arrival_set(0), region(nullptr),
     speed_region(nullptr),
-    wallgroup(-1), wallbit(0), idx_time(-1), idx_flag(-1), h(0.0), kernel(0), list(nullptr),
+    wallgroup(-1), wallbit(0), idx_time(-1), idx_flag(-1), h(0.0), rho0(nullptr), kernel(0), list(nullptr),
     evaluated(-1), nmax(0)
 {
   const std::string cmd = "compute sphcast/fill";
@@ -123,6 +124,7 @@ void ComputeSPHCastFill::init()
   int dim;
   kernel = *(int *) pair->extract("kernel", dim);
   h = *(double *) pair->extract("h", dim);
+  rho0 = (double *) pair->extract("rho0", dim);
   if (!region_id.empty()) {
     region = domain->get_region_by_id(region_id);
     if (!region) error->all(FLERR, "{}: region {} does not exist", cmd, region_id);
@@ -253,7 +255,9 @@ void ComputeSPHCastFill::evaluate()
       const double v2 = v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2];
       sum[5] += 1.0;
       if (!region || region->match(x[i][0], x[i][1], x[i][2])) {
-        sum[0] += m / rho[i];
+        // a particle's volume m/rho, never more than its rest volume m/rho0 (a summation
+        // density is below rho0 at a free surface)
+        sum[0] += m / std::max(rho[i], rho0[type[i]]);
         sum[1] += m;
       } else {
         sum[4] += 1.0;

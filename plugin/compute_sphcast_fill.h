@@ -39,6 +39,7 @@ class ComputeSPHCastFill : public Compute {
   std::string fix_id;      // internal fix property/atom holding the arrival times
   int idx_time, idx_flag;  // its custom per-atom vectors
   double h;                // smoothing length of pair sphcast
+  double *rho0;            // per-type rest density of pair sphcast
   int kernel;
 
   class NeighList *list;

@@ -257,3 +257,38 @@ def test_inlet_needs_atom_style_sph():
     expect_error(["units si", "atom_style atomic", "region box block 0 1 0 1 0 1",
                   "create_box 1 box", f"fix in all sphcast/inlet 1 dx 0.1 {DISC} velocity 1"],
                  ["Fix sphcast/inlet", "atom_style sph"])
+
+
+def test_blocked_patch_holds_the_pour():
+    """Metal resting in front of the patch (a full sprue): no layer is created, the time held
+    grows, and the injected count stays exact; once the metal is moved away the pour resumes
+    at the patch."""
+    setup = SETUP[:-1] + [
+        # a resting block of the fluid's own type right below the rectangle patch
+        "region plug block -0.003 0.003 -0.002 0.002 -0.004 -0.0004 units box",
+        f"lattice sc {DX} origin 0.5 0.5 0.5", "create_atoms 1 region plug",
+        f"set type 1 sph/rho {RHO0}", "group metal type 1",
+        "fix int metal sphcast/integrate",
+    ]
+    l = lmp()
+    for c in setup:
+        l.command(c)
+    nplug = l.get_natoms()
+    assert nplug > 0
+    for c in [f"fix in metal sphcast/inlet 1 dx {DX} {RECT} velocity 0.5", "run 200"]:
+        l.command(c)
+    held = l.extract_fix("in", 0, 1, 4)
+    assert l.extract_fix("in", 0, 1, 0) == 0           # nothing injected
+    assert l.get_natoms() == nplug
+    assert held == pytest.approx(200 * DT - DX / 0.5, abs=2 * DT)   # from the first due layer on
+    # move the plug out of the way: layers come again, from the patch on
+    l.command("group plug region plug")
+    l.command("displace_atoms plug move 0 0 -0.02 units box")
+    l.command("run 100")
+    count = l.extract_fix("in", 0, 1, 0)
+    assert count > 0 and count % 24 == 0
+    x, v, ids, vec = state(l)
+    new = x[x[:, 2] > -0.01]
+    assert new[:, 2].max() <= 1e-12 and new[:, 2].min() >= -100 * DT * 0.5 - DX
+    assert l.extract_fix("in", 0, 1, 4) == pytest.approx(held, rel=1e-12)   # no more hold
+    l.close()

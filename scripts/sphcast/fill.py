@@ -200,7 +200,7 @@ def read_frames(out: Path):
             if _natoms(f) == 0:
                 continue
             u = mda.Universe(str(f), format="LAMMPSDUMP", lammps_coordinate_convention="unscaled")
-        ts = u.trajectory[0]
+            ts = u.trajectory[0]
         # MDAnalysis moves the box origin to 0 (positions - box lo); the units pass through
         x = np.array(ts.positions, dtype=float) + _box_lo(f)
         v = np.array(ts.velocities, dtype=float) if ts.has_velocities else np.zeros_like(x)
@@ -399,7 +399,7 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
     cmd = f"sphcast fill (output {out.name})"
 
     # the fill sequence: front view (x-z), coloured by speed
-    fig, axs = plt.subplots(1, 4, figsize=(16, 3.6), constrained_layout=True)
+    fig, axs = plt.subplots(1, 4, figsize=(16, 4.4), constrained_layout=True)
     vmax = 1.0
     for ax, k, lab in zip(axs, inst, ("t1", "t2", "t3", "t4")):
         fr = frames[k]
@@ -415,7 +415,7 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
         ax.set_title(f"{lab}: t = {times[k]:.2f} s, plate {100 * pf[k]:.0f}% full")
         ax.set_aspect("equal")
         ax.set_xlim(-0.004, 0.120)
-        ax.set_ylim(-0.004, 0.058)
+        ax.set_ylim(-0.004, max(b.hi[2] for b in boxes) * 1e-3 + 0.004)
         ax.set_xlabel("x (m)")
     axs[0].set_ylabel("z (m)")
     fig.colorbar(sc, ax=axs, label="speed (m/s)", shrink=0.8)
