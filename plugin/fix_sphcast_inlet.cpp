@@ -11,6 +11,12 @@
    So the layers are exactly dx apart along n and the injected volume is N dx^3 floor(Q t/
    (N dx^3)): Q t within one layer, the mass exactly count * m.
 
+   With `buffer N` the next N layers exist ahead of schedule upstream of the patch (group
+   ID_buffer, moved at V, not integrated) and join the fix group as they cross the patch
+   plane, so that an entering particle has a full kernel: the continuity density is the
+   summation density plus an offset fixed when the particle is made, and a particle made
+   at rho0 with half a kernel would keep +0.3 rho0 for good (the metal would foam).
+
    The particles are created with the library call lammps_create_atoms() (atom_vec.h is not
    among the installed headers), from pre_exchange() on a step the fix has asked LAMMPS to
    re-neighbour (next_reneighbor, set one step ahead in end_of_step()), like fix deposit.
@@ -27,6 +33,7 @@
 #include "domain.h"
 #include "error.h"
 #include "force.h"
+#include "group.h"
 #include "library.h"
 #include "modify.h"
 #include "pair.h"
@@ -52,7 +59,7 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
     flow_mode(0), vel(0.0), flow(0.0), until_volume(-1.0), until_time(-1.0), rho_in(-1.0),
     rho_given(0), t_layer(0.0), max_layers(-1), t0(0.0), layers_done(0), ninjected(0),
     mass_injected(0.0), warned_lost(0), held(0.0), nheld(0), warned_held(0), foot_r1(0.0),
-    foot_r2(0.0)
+    foot_r2(0.0), nbuffer(0), bufbit(0), layers_made(0), frozen(0)
 {
   const std::string cmd = "Fix sphcast/inlet";
   if (narg < 15) utils::missing_cmd_args(FLERR, "fix sphcast/inlet", error);
@@ -106,10 +113,17 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "velocity" && key != "flow" && key != "until/volume" && key != "until/time" &&
-        key != "rho")
+        key != "rho" && key != "buffer")
       error->all(FLERR, "{}: unknown keyword {}", cmd, key);
     if (iarg + 1 >= narg) error->all(FLERR, "{}: keyword {} needs a value", cmd, key);
     const char *val = arg[iarg + 1];
+    if (key == "buffer") {
+      nbuffer = sphcast::parse_int(error, cmd, key, val);
+      if (nbuffer < 0 || nbuffer > 10)
+        error->all(FLERR, "{}: buffer {} must be 0 to 10 layers", cmd, val);
+      iarg += 2;
+      continue;
+    }
     const double x = sphcast::parse_number(error, cmd, key, val);
     if (!(x > 0.0)) error->all(FLERR, "{}: {} {} must be > 0", cmd, key, val);
     if (key == "velocity") {
@@ -210,6 +224,10 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
   }
 
   t0 = current_time();
+  if (nbuffer > 0) {
+    const int ig = group->find_or_create(fmt::format("{}_buffer", id).c_str());
+    bufbit = group->bitmask[ig];
+  }
 
   force_reneighbor = 1;
   next_reneighbor = -1;
@@ -225,7 +243,7 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
 
 int FixSPHCastInlet::setmask()
 {
-  return PRE_EXCHANGE | END_OF_STEP;
+  return PRE_EXCHANGE | END_OF_STEP | (nbuffer > 0 ? INITIAL_INTEGRATE : 0);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -266,10 +284,37 @@ bigint FixSPHCastInlet::layers_due(double t) const
   return k - layers_done;
 }
 
+// layers that should exist at time t (the buffer runs nbuffer layers ahead of the schedule)
+bigint FixSPHCastInlet::layers_to_make(double t) const
+{
+  bigint k = (bigint) std::floor((t - t0) / t_layer + nbuffer + LAYER_TOL);
+  if (max_layers >= 0 && k > max_layers) k = max_layers;
+  return k;
+}
+
 // ask for a re-neighbouring on the next step when a layer will be due then
 void FixSPHCastInlet::schedule_next()
 {
-  if (layers_due(current_time() + update->dt) > 0) next_reneighbor = update->ntimestep + 1;
+  const double tn = current_time() + update->dt;
+  if (layers_due(tn) > 0 || (nbuffer > 0 && layers_to_make(tn) > layers_made))
+    next_reneighbor = update->ntimestep + 1;
+}
+
+// the buffer moves at V along n, unless the pour is held
+void FixSPHCastInlet::initial_integrate(int)
+{
+  if (frozen) return;
+  double **x = atom->x;
+  double **v = atom->v;
+  double **vest = atom->vest;
+  const int *mask = atom->mask;
+  const double step = vel * update->dt;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (mask[i] & bufbit)
+      for (int c = 0; c < 3; c++) {
+        x[i][c] += step * nrm[c];
+        v[i][c] = vest[i][c] = vel * nrm[c];
+      }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -336,37 +381,96 @@ void FixSPHCastInlet::inject()
 {
   const double t = current_time();
   const bigint due = layers_due(t);
-  if (due <= 0) return;
-
-  // metal in front of the patch (a full sprue): hold the pour and shift the schedule so that
-  // the next layer is due now, at the patch; the volume stays count x dx^3
-  const double dmax = std::max(0.0, vel * (t - (t0 + (double) (layers_done + 1) * t_layer)));
-  if (blocked(dmax)) {
-    const double shift = t - (t0 + (double) (layers_done + 1) * t_layer);
-    if (shift > 0.0) {
-      t0 += shift;
-      held += shift;
+  if (due > 0) {
+    // metal in front of the patch (a full sprue): hold the pour and shift the schedule so
+    // that the next layer is due now, at the patch; the volume stays count x dx^3
+    const double dmax = std::max(0.0, vel * (t - (t0 + (double) (layers_done + 1) * t_layer)));
+    if (blocked(dmax)) {
+      const double shift = t - (t0 + (double) (layers_done + 1) * t_layer);
+      if (shift > 0.0) {
+        t0 += shift;
+        held += shift;
+      }
+      nheld++;
+      frozen = 1;
+      if (!warned_held && comm->me == 0)
+        error->warning(FLERR, "Fix sphcast/inlet: metal in front of the patch at step {}: the "
+                       "pour is held until it moves on (f_{}[5] is the time held)",
+                       update->ntimestep, id);
+      warned_held = 1;
+      return;
     }
-    nheld++;
-    if (!warned_held && comm->me == 0)
-      error->warning(FLERR, "Fix sphcast/inlet: metal in front of the patch at step {}: the "
-                     "pour is held until it moves on (f_{}[5] is the time held)",
-                     update->ntimestep, id);
-    warned_held = 1;
-    return;
+    frozen = 0;
+    bigint got;
+    if (nbuffer > 0) {
+      got = convert();
+    } else {
+      got = create(layers_done + 1, layers_done + due, t, 0);
+      layers_made = layers_done + due;
+    }
+    layers_done += due;
+    ninjected += got;
+    mass_injected = (double) ninjected * atom->mass[itype];
   }
+  if (nbuffer > 0) {
+    const bigint kmake = layers_to_make(t);
+    if (kmake > layers_made) create(layers_made + 1, kmake, t, 1);
+    layers_made = std::max(layers_made, kmake);
+  }
+}
 
+// the buffer particles that crossed the patch plane join the group (all ranks)
+bigint FixSPHCastInlet::convert()
+{
+  double **x = atom->x;
+  double **v = atom->v;
+  double **vest = atom->vest;
+  double *rho = atom->rho;
+  double *drho = atom->drho;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  std::vector<int> conv;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & bufbit)) continue;
+    const double s = (x[i][0] - centre[0]) * nrm[0] + (x[i][1] - centre[1]) * nrm[1] +
+        (x[i][2] - centre[2]) * nrm[2];
+    if (s < -0.5 * dx) continue;    // still upstream (the next layer is dx behind)
+    mask[i] = (mask[i] & ~bufbit) | groupbit;
+    rho[i] = rho_in;
+    drho[i] = 0.0;
+    for (int c = 0; c < 3; c++) vest[i][c] = v[i][c];
+    conv.push_back(i);
+  }
+  for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
+    for (const char *name : {"rho_half", "rho_star"}) {
+      int dim;
+      auto r = (double *) ifix->extract(name, dim);
+      if (!r || dim != 1) continue;
+      for (int i : conv)
+        if (mask[i] & ifix->groupbit) r[i] = rho_in;
+    }
+  }
+  bigint n = (bigint) conv.size(), ntot = 0;
+  MPI_Allreduce(&n, &ntot, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  return ntot;
+}
+
+// create layers kfirst..klast where they are at time t, d = V (t - t_k) downstream of the
+// patch (upstream, d < 0, for buffer layers); returns the number created
+bigint FixSPHCastInlet::create(bigint kfirst, bigint klast, double t, int asbuffer)
+{
   const int np = (int) (patch.size() / 2);
-  const bigint ntotal = due * np;
+  const bigint ntotal = (klast - kfirst + 1) * np;
+  if (ntotal <= 0) return 0;
   if (ntotal > MAXSMALLINT)
     error->all(FLERR, "Fix sphcast/inlet: {} particles due in one step (time step too large)",
                ntotal);
   std::vector<double> xs(3 * ntotal), vs(3 * ntotal);
   std::vector<int> types(ntotal, itype);
   bigint m = 0;
-  for (bigint k = layers_done + 1; k <= layers_done + due; k++) {
+  for (bigint k = kfirst; k <= klast; k++) {
     double d = vel * (t - (t0 + (double) k * t_layer));    // travelled since t_k
-    if (d < 0.0) d = 0.0;                                   // within the schedule tolerance
+    if (!asbuffer && d < 0.0) d = 0.0;                      // within the schedule tolerance
     for (int p = 0; p < np; p++, m++) {
       const double s1 = patch[2 * p], s2 = patch[2 * p + 1];
       for (int c = 0; c < 3; c++) {
@@ -394,7 +498,7 @@ void FixSPHCastInlet::inject()
   double **vest = atom->vest;
   int *mask = atom->mask;
   for (int i = nlocal_old; i < atom->nlocal; i++) {
-    mask[i] |= groupbit;
+    mask[i] |= asbuffer ? bufbit : groupbit;
     rho[i] = rho_in;
     drho[i] = 0.0;
     vest[i][0] = v[i][0];
@@ -404,15 +508,16 @@ void FixSPHCastInlet::inject()
 
   // the leap-frog's mid-step and force-time densities of the new atoms: this step's
   // final_integrate reads the first, a restart or continued run the second
-  for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
-    for (const char *name : {"rho_half", "rho_star"}) {
-      int dim;
-      auto r = (double *) ifix->extract(name, dim);
-      if (!r || dim != 1) continue;
-      for (int i = nlocal_old; i < atom->nlocal; i++)
-        if (mask[i] & ifix->groupbit) r[i] = rho_in;
+  if (!asbuffer)
+    for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
+      for (const char *name : {"rho_half", "rho_star"}) {
+        int dim;
+        auto r = (double *) ifix->extract(name, dim);
+        if (!r || dim != 1) continue;
+        for (int i = nlocal_old; i < atom->nlocal; i++)
+          if (mask[i] & ifix->groupbit) r[i] = rho_in;
+      }
     }
-  }
 
   const bigint created = atom->natoms - natoms_old;
   if (created != ntotal && !warned_lost && comm->me == 0) {
@@ -422,9 +527,7 @@ void FixSPHCastInlet::inject()
                    ntotal - created, ntotal, update->ntimestep);
   }
   if (created != ntotal) warned_lost = 1;
-  layers_done += due;
-  ninjected += created;
-  mass_injected = (double) ninjected * atom->mass[itype];
+  return created;
 }
 
 /* ----------------------------------------------------------------------
@@ -446,12 +549,13 @@ double FixSPHCastInlet::compute_vector(int n)
 
 void FixSPHCastInlet::write_restart(FILE *fp)
 {
-  double list[7] = {t0, (double) layers_done, (double) ninjected, mass_injected,
-                    0.5 * patch.size(), held, (double) nheld};
+  double list[9] = {t0, (double) layers_done, (double) ninjected, mass_injected,
+                    0.5 * patch.size(), held, (double) nheld, (double) layers_made,
+                    (double) frozen};
   if (comm->me == 0) {
-    int size = 7 * sizeof(double);
+    int size = 9 * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), 7, fp);
+    fwrite(list, sizeof(double), 9, fp);
   }
 }
 
@@ -464,6 +568,8 @@ void FixSPHCastInlet::restart(char *buf)
   mass_injected = list[3];
   held = list[5];
   nheld = (bigint) list[6];
+  layers_made = (bigint) list[7];
+  frozen = (int) list[8];
   if ((bigint) list[4] != (bigint) (patch.size() / 2) && comm->me == 0)
     error->warning(FLERR,
                    "Fix sphcast/inlet {}: the restart's patch had {} points, this one has {}; "

@@ -20,6 +20,7 @@ class FixSPHCastInlet : public Fix {
   void setup_pre_exchange() override;
   void pre_exchange() override;
   void end_of_step() override;
+  void initial_integrate(int) override;
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
@@ -53,6 +54,17 @@ class FixSPHCastInlet : public Fix {
   double foot_r1, foot_r2;      // footprint of the patch: half sizes (rect) or radius (disc)
 
   bool blocked(double dmax) const;
+
+  // inflow buffer (opt-in): the next nbuffer layers exist upstream of the patch as particles
+  // of the group ID_buffer, moved at V and not integrated, so that a particle crossing the
+  // patch has a full kernel
+  int nbuffer;
+  int bufbit;
+  bigint layers_made;    // layers created, the buffer's included
+  int frozen;            // the pour is held: the buffer stands still
+  bigint layers_to_make(double t) const;
+  bigint create(bigint kfirst, bigint klast, double t, int asbuffer);
+  bigint convert();
 
   double current_time() const;
   bigint layers_due(double t) const;

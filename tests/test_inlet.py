@@ -292,3 +292,44 @@ def test_blocked_patch_holds_the_pour():
     assert new[:, 2].max() <= 1e-12 and new[:, 2].min() >= -100 * DT * 0.5 - DX
     assert l.extract_fix("in", 0, 1, 4) == pytest.approx(held, rel=1e-12)   # no more hold
     l.close()
+
+
+ZB = -0.002                                   # the patch 2 mm below the box top: room upstream
+RECTB = f"shape rect 0 0 {ZB} 0 0 -1 0.006 0.004"
+
+
+def test_buffer_layers_upstream_then_join():
+    """buffer 3: three layers wait upstream of the patch (not in the fix group, moving at V);
+    they join the group as they cross the patch, so the injected count and volume follow the
+    same schedule as without a buffer, and a particle that enters has its upstream kernel."""
+    steps = 400
+    l0 = inlet_run(RECTB, "velocity 0.5", steps)
+    _, _, _, vec0 = state(l0)
+    l0.close()
+    l = inlet_run(RECTB, "velocity 0.5", steps, extra="buffer 3")
+    x, v, ids, vec = state(l)
+    # the same injected count, volume and mass as without a buffer
+    assert vec[:4] == vec0[:4]
+    n = l.get_natoms()
+    assert n == vec[0] + 3 * 24                        # plus exactly three buffer layers
+    l.command("group notmetal subtract all metal")
+    l.command("variable nb equal count(notmetal)")
+    assert l.extract_variable("nb") == 72              # the buffer is not in the fix group
+    # buffer particles: upstream (z > 0 for inflow along -z), dx apart, moving at V
+    up = x[:, 2] > ZB + 1e-12
+    assert up.sum() == 72
+    levels = np.unique(np.round(x[up, 2], 10))
+    assert len(levels) == 3 and np.allclose(np.diff(levels), DX, rtol=1e-9)
+    assert levels[-1] <= ZB + 3 * DX + 1e-12
+    assert np.allclose(v[up], [0.0, 0.0, -0.5])
+    # no overlap anywhere: the nearest neighbour is about dx or more
+    d, _ = cKDTree(x).query(x, k=2)
+    assert d[:, 1].min() > 0.9 * DX
+    l.close()
+
+
+def test_buffer_error():
+    expect_error(SETUP + [f"fix in metal sphcast/inlet 1 dx {DX} {RECT} velocity 0.5 buffer 11"],
+                 ["sphcast/inlet", "buffer", "11"])
+    expect_error(SETUP + [f"fix in metal sphcast/inlet 1 dx {DX} {RECT} velocity 0.5 buffer x"],
+                 ["sphcast/inlet", "buffer", "x"])
