@@ -3,9 +3,10 @@
 
    Weakly compressible SPH after Song et al., Foundry Technology 40(3):249 (2019):
    continuity (eq. 1) into drho, the symmetric pressure term and the laminar (Morris)
-   viscous term of the momentum equation (eq. 2), Tait EOS (eq. 3).
+   viscous term of the momentum equation (eq. 2), Tait EOS (eq. 3); opt-in Monaghan
+   artificial viscosity and delta-SPH density diffusion (Molteni or Fourtakas).
    The hot loop is one template instance chosen once per compute() by
-   (dimension, kernel, viscosity, shifting, evflag, newton_pair).
+   (dimension, kernel, viscosity, shifting, wall, diffusion, evflag, newton_pair).
 ------------------------------------------------------------------------- */
 
 #include "pair_sphcast.h"
@@ -24,6 +25,7 @@
 #include "fix.h"
 #include "neigh_list.h"
 #include "neighbor.h"
+#include "update.h"
 #include "utils.h"
 
 #include <cmath>
@@ -46,10 +48,12 @@ using namespace sphcast;
 
 PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     Pair(lmp), rho0(nullptr), c0(nullptr), mu(nullptr), B(nullptr), gamma(7.0), pb(0.0),
-    h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), kernel_kind(KERNEL_CUBIC),
-    visc_kind(VISC_LAMINAR), diff_kind(0), diff_delta(0.0), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
-    wall_model(0), wall_noslip(0), wall_approach(0), wallbit(0)
+    h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr),
+    kernel_kind(KERNEL_CUBIC), visc_kind(VISC_LAMINAR), visc_alpha(0.0), diff_kind(DIFF_NONE),
+    diff_delta(0.0), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
+    wall_model(0), wall_noslip(0), wall_approach(0), wallbit(0), gvec(nullptr), have_g(0)
 {
+  glast[0] = glast[1] = glast[2] = 0.0;
   restartinfo = 0;
   single_enable = 0;
   one_coeff = 0;
@@ -71,6 +75,7 @@ PairSPHCast::~PairSPHCast()
     memory->destroy(c0);
     memory->destroy(mu);
     memory->destroy(B);
+    memory->destroy(rho0_B);
   }
 }
 
@@ -87,8 +92,9 @@ void PairSPHCast::allocate()
   memory->create(c0, n + 1, "pair:c0");
   memory->create(mu, n + 1, "pair:mu");
   memory->create(B, n + 1, "pair:B");
+  memory->create(rho0_B, n + 1, "pair:rho0_B");
   for (int i = 0; i <= n; i++) {
-    rho0[i] = c0[i] = mu[i] = B[i] = 0.0;
+    rho0[i] = c0[i] = mu[i] = B[i] = rho0_B[i] = 0.0;
     for (int j = 0; j <= n; j++) {
       setflag[i][j] = 0;
       hpair[i][j] = 0.0;
@@ -98,7 +104,8 @@ void PairSPHCast::allocate()
 }
 
 /* ----------------------------------------------------------------------
-   pair_style sphcast kernel cubic|wendland [viscosity laminar|none] [gamma G] [pb PB]
+   pair_style sphcast kernel cubic|wendland [viscosity laminar|artificial ALPHA|none]
+                      [gamma G] [pb PB] [diffusion molteni DELTA|fourtakas DELTA|none]
 ------------------------------------------------------------------------- */
 
 void PairSPHCast::settings(int narg, char **arg)
@@ -107,9 +114,10 @@ void PairSPHCast::settings(int narg, char **arg)
   // a repeated pair_style command starts again from the defaults
   kernel_kind = KERNEL_CUBIC;
   visc_kind = VISC_LAMINAR;
+  visc_alpha = 0.0;
   gamma = 7.0;
   pb = 0.0;
-  diff_kind = 0;
+  diff_kind = DIFF_NONE;
   diff_delta = 0.0;
   bool have_kernel = false;
   int iarg = 0;
@@ -129,21 +137,37 @@ void PairSPHCast::settings(int narg, char **arg)
     } else if (key == "viscosity") {
       if (val == "laminar") visc_kind = VISC_LAMINAR;
       else if (val == "none") visc_kind = VISC_NONE;
-      else error->all(FLERR, "Pair style sphcast: unknown viscosity {} (laminar or none)", val);
-    } else if (key == "diffusion") {
-      if (val == "none") {
-        diff_kind = 0;
-      } else if (val == "molteni") {
+      else if (val == "artificial") {
         if (iarg + 2 >= narg)
-          error->all(FLERR, "Pair style sphcast: diffusion molteni needs a value DELTA");
-        diff_kind = 1;
-        diff_delta = parse_number(error, "Pair style sphcast", "diffusion molteni", arg[iarg + 2]);
-        if (!(diff_delta > 0.0 && diff_delta <= 1.0))
-          error->all(FLERR, "Pair style sphcast: diffusion molteni {} must be in (0,1]",
+          error->all(FLERR, "Pair style sphcast: viscosity artificial needs a value ALPHA");
+        visc_kind = VISC_ARTIFICIAL;
+        visc_alpha =
+            parse_number(error, "Pair style sphcast", "viscosity artificial", arg[iarg + 2]);
+        if (!(visc_alpha > 0.0 && visc_alpha <= 1.0))
+          error->all(FLERR, "Pair style sphcast: viscosity artificial {} must be in (0,1]",
                      arg[iarg + 2]);
         iarg++;
       } else
-        error->all(FLERR, "Pair style sphcast: unknown diffusion {} (molteni DELTA or none)", val);
+        error->all(FLERR,
+                   "Pair style sphcast: unknown viscosity {} (laminar, artificial ALPHA or none)",
+                   val);
+    } else if (key == "diffusion") {
+      if (val == "none") {
+        diff_kind = DIFF_NONE;
+      } else if (val == "molteni" || val == "fourtakas") {
+        if (iarg + 2 >= narg)
+          error->all(FLERR, "Pair style sphcast: diffusion {} needs a value DELTA", val);
+        diff_kind = val == "molteni" ? DIFF_MOLTENI : DIFF_FOURTAKAS;
+        diff_delta = parse_number(error, "Pair style sphcast", "diffusion " + val, arg[iarg + 2]);
+        if (!(diff_delta > 0.0 && diff_delta <= 1.0))
+          error->all(FLERR, "Pair style sphcast: diffusion {} {} must be in (0,1]", val,
+                     arg[iarg + 2]);
+        iarg++;
+      } else
+        error->all(FLERR,
+                   "Pair style sphcast: unknown diffusion {} (molteni DELTA, fourtakas DELTA or "
+                   "none)",
+                   val);
     } else if (key == "gamma") {
       gamma = parse_number(error, "Pair style sphcast", key, val.c_str());
       if (!(gamma >= 1.0)) error->all(FLERR, "Pair style sphcast: gamma {} must be >= 1", val);
@@ -224,7 +248,10 @@ void PairSPHCast::init_style()
                    "types {} {})",
                    h_global, hpair[i][j], i, j);
     }
-  for (int i = 1; i <= n; i++) B[i] = rho0[i] * c0[i] * c0[i] / gamma;
+  for (int i = 1; i <= n; i++) {
+    B[i] = rho0[i] * c0[i] * c0[i] / gamma;
+    rho0_B[i] = B[i] > 0.0 ? rho0[i] / B[i] : 0.0;
+  }
 
   // shifting is a keyword of fix sphcast/integrate; its gradient is summed in this loop
   shift_on = 0;
@@ -249,6 +276,16 @@ void PairSPHCast::init_style()
     wall_approach = *(int *) ifix->extract("wall/approach", dim);
     wallbit = ifix->groupbit;
   }
+
+  // diffusion fourtakas: g from fix gravity (the last one, as fix sphcast/wall takes it)
+  gvec = nullptr;
+  for (auto &ifix : modify->get_fix_by_style("^gravity")) {
+    int dim;
+    gvec = (double *) ifix->extract("gvec", dim);
+  }
+  if (diff_kind == DIFF_FOURTAKAS && !gvec && comm->me == 0)
+    error->warning(FLERR, "Pair style sphcast: diffusion fourtakas without fix gravity: g = 0, "
+                          "the same term as diffusion molteni");
 
   neighbor->add_request(this);
 }
@@ -290,7 +327,8 @@ void *PairSPHCast::extract(const char *str, int &dim)
 }
 
 /* ----------------------------------------------------------------------
-   per-particle P, 1/rho, mass, mu for owned and ghost particles (once per step)
+   per-particle P, 1/rho, mass, viscosity parameter for owned and ghost particles (once per
+   step)
 ------------------------------------------------------------------------- */
 
 void PairSPHCast::precompute()
@@ -309,6 +347,7 @@ void PairSPHCast::precompute()
   const double gam = gamma;
   const int *mask = atom->mask;
   const int wbit = wallfix ? wallbit : 0;
+  const double *vpar = visc_kind == VISC_ARTIFICIAL ? c0 : mu;
   for (int i = 0; i < nall; i++) {
     const int t = type[i];
     if (!(rho[i] > 0.0))
@@ -329,9 +368,9 @@ void PairSPHCast::precompute()
     p.P = eos.pressure(rho[i]);
     p.irho = 1.0 / rho[i];
     p.m = rmass ? rmass[i] : mass[t];
-    p.mu = mu[t];
+    p.vpar = vpar[t];
     p.kind = (mask[i] & wbit) ? 1 : 0;
-    p.pad = 0;
+    p.type = t;
   }
 }
 
@@ -354,6 +393,7 @@ template <int DIM> void PairSPHCast::dispatch_kernel()
 template <class Kernel> void PairSPHCast::dispatch_visc()
 {
   if (visc_kind == VISC_LAMINAR) dispatch_shift<Kernel, LaminarViscosity>();
+  else if (visc_kind == VISC_ARTIFICIAL) dispatch_shift<Kernel, ArtificialViscosity>();
   else dispatch_shift<Kernel, NoViscosity>();
 }
 
@@ -375,25 +415,17 @@ template <class Kernel, class Visc, class Shift> void PairSPHCast::dispatch_wall
   int dim;
   auto normal = (const double *const *) wallfix->extract("wall/normal", dim);
   auto vtilde = (const double *const *) wallfix->extract("wall/vtilde", dim);
-  if (wall_model == 0 && wall_approach) {
-    PaperWallT<true> w;
+  if (wall_model == 0) {
+    PaperWall w;
     w.normal = normal;
     w.vtilde = vtilde;
-    dispatch_ev<Kernel, Visc, Shift>(w);
-  } else if (wall_model == 0) {
-    PaperWallT<false> w;
-    w.normal = normal;
-    w.vtilde = vtilde;
-    dispatch_ev<Kernel, Visc, Shift>(w);
-  } else if (wall_noslip) {
-    AdamiWall<true> w;
-    w.normal = normal;
-    w.vtilde = vtilde;
+    w.approach = wall_approach != 0;
     dispatch_ev<Kernel, Visc, Shift>(w);
   } else {
-    AdamiWall<false> w;
+    AdamiWall w;
     w.normal = normal;
     w.vtilde = vtilde;
+    w.noslip = wall_noslip != 0;
     dispatch_ev<Kernel, Visc, Shift>(w);
   }
 }
@@ -401,8 +433,63 @@ template <class Kernel, class Visc, class Shift> void PairSPHCast::dispatch_wall
 template <class Kernel, class Visc, class Shift, class Wall>
 void PairSPHCast::dispatch_ev(const Wall &wall)
 {
-  if (diff_kind == 1) dispatch_ev2<Kernel, Visc, Shift, MolteniDiffusion>(wall);
+  if (diff_kind == DIFF_MOLTENI) dispatch_ev2<Kernel, Visc, Shift, MolteniDiffusion>(wall);
+  else if (diff_kind == DIFF_FOURTAKAS)
+    dispatch_ev2<Kernel, Visc, Shift, FourtakasDiffusion>(wall);
   else dispatch_ev2<Kernel, Visc, Shift, NoDiffusion>(wall);
+}
+
+/* ----------------------------------------------------------------------
+   the policies' parameters (once per compute())
+------------------------------------------------------------------------- */
+
+void PairSPHCast::init_policy(ArtificialViscosity &v)
+{
+  v.ah2 = visc_alpha * h_global * h_global;
+  v.eta2 = 0.01 * h_global * h_global;
+}
+
+double PairSPHCast::diffusion_coef()
+{
+  double c0max = 0.0;
+  for (int t = 1; t <= atom->ntypes; t++) c0max = std::max(c0max, c0[t]);
+  return 2.0 * diff_delta * h_global * c0max;
+}
+
+void PairSPHCast::init_policy(MolteniDiffusion &d)
+{
+  d.coef = diffusion_coef();
+}
+
+void PairSPHCast::init_policy(FourtakasDiffusion &d)
+{
+  d.coef = diffusion_coef();
+  d.rho0 = rho0;
+  d.rho0_B = rho0_B;
+  d.set_gamma(gamma);
+  gravity(d.g);
+}
+
+/* ----------------------------------------------------------------------
+   g of fix gravity, as fix sphcast/wall reads it: its gvec is set by its post_force, so
+   during a run it holds the value of the previous step. At setup it may not be set yet (a
+   variable magnitude is evaluated in post_force only), so setup uses the g of the last force
+   call when there was one (a continued run recomputes exactly the forces of the last step),
+   and g = 0 for the very first force call.
+------------------------------------------------------------------------- */
+
+void PairSPHCast::gravity(double *g)
+{
+  g[0] = g[1] = g[2] = 0.0;
+  if (update->setupflag) {
+    if (have_g)
+      for (int k = 0; k < 3; k++) g[k] = glast[k];
+    return;
+  }
+  if (gvec)
+    for (int k = 0; k < 3; k++) g[k] = gvec[k];
+  for (int k = 0; k < 3; k++) glast[k] = g[k];
+  have_g = 1;
 }
 
 template <class Kernel, class Visc, class Shift, class Diff, class Wall>
@@ -444,14 +531,11 @@ void PairSPHCast::eval(const Wall &wall)
   Kernel W;
   W.set_h(h_global);
   Visc visc;
+  init_policy(visc);
   const double cut2 = 4.0 * h_global * h_global;
   Shift shift;
   Diff diff;
-  if constexpr (Diff::enabled) {
-    double c0max = 0.0;
-    for (int t = 1; t <= atom->ntypes; t++) c0max = std::max(c0max, c0[t]);
-    diff.coef = 2.0 * diff_delta * h_global * c0max;
-  }
+  init_policy(diff);
   double **gc = gradc;
   if constexpr (Shift::enabled) {
     shift_dx = shift_dx_ptr ? *shift_dx_ptr : 0.0;
@@ -490,7 +574,8 @@ void PairSPHCast::eval(const Wall &wall)
     const Particle &pi = part[i];
     const double xi = pos[i].x[0], yi = pos[i].x[1], zi = pos[i].x[2];
     const double vxi = pi.v[0], vyi = pi.v[1], vzi = pi.v[2];
-    const double Pi = pi.P, irhoi = pi.irho, mi = pi.m, mui = pi.mu;
+    const double Pi = pi.P, irhoi = pi.irho, mi = pi.m, pari = pi.vpar;
+    const int ti = pi.type;
     const double vi = mi * irhoi;    // volume, shifting
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, drhoi = 0.0;
     double gci[4] = {0.0, 0.0, 0.0, 0.0};
@@ -555,8 +640,8 @@ void PairSPHCast::eval(const Wall &wall)
         g.dx[0] = xi - pos[j].x[0];
         g.dx[1] = yi - pos[j].x[1];
         g.dx[2] = zi - pos[j].x[2];
-        const double rsq = g.dx[0] * g.dx[0] + g.dx[1] * g.dx[1] + g.dx[2] * g.dx[2];
-        g.r = std::sqrt(rsq);
+        g.rsq = g.dx[0] * g.dx[0] + g.dx[1] * g.dx[1] + g.dx[2] * g.dx[2];
+        g.r = std::sqrt(g.rsq);
         g.F = W.F(g.r);
 
         const double vij[3] = {vxi - pj.v[0], vyi - pj.v[1], vzi - pj.v[2]};
@@ -570,7 +655,7 @@ void PairSPHCast::eval(const Wall &wall)
         }
         if constexpr (Shift::enabled) {    // grad C and div r, volumes V = m / rho (walls too)
           const double gw = shift.weight(W.w(g.r)) * g.F;
-          const double divr = -rsq * g.F;
+          const double divr = -g.rsq * g.F;
           const double vj = pj.m * pj.irho;
           gwi[k] = vj * gw;
           gwj[k] = vi * gw;
@@ -586,11 +671,13 @@ void PairSPHCast::eval(const Wall &wall)
             const Particle &pf = iwall ? pj : pi;
             const Particle &pw = iwall ? pi : pj;
             const double s = iwall ? -1.0 : 1.0;    // x_f - x_b = s (x_i - x_j)
-            const double d[3] = {s * g.dx[0], s * g.dx[1], s * g.dx[2]};
+            PairGeom gf = g;
+            gf.dx[0] = s * g.dx[0];
+            gf.dx[1] = s * g.dx[1];
+            gf.dx[2] = s * g.dx[2];
             const double vfb[3] = {s * vij[0], s * vij[1], s * vij[2]};
-            const double *vf = iwall ? pj.v : pi.v;
-            const WallTerms t = wall.terms(visc, d, g.F, vfb, pf.m, pw.m, pf.P, pw.P, pf.mu,
-                                           pw.mu, irr, iwall ? i : j, vf);
+            const WallTerms t = wall.terms(visc, gf, vfb, pf.m, pw.m, pf.P, pw.P, pf.vpar,
+                                           pw.vpar, pf.irho, pw.irho, iwall ? i : j, pf.v);
             // force on i: +t.f if i is the fluid, -t.f if i is the wall
             fxb[k] = s * t.f[0];
             fyb[k] = s * t.f[1];
@@ -601,9 +688,9 @@ void PairSPHCast::eval(const Wall &wall)
           }
         }
 
-        const double fp = mimj * pressure_factor(g, Pi, pj.P, irr);    // along x_ij
-        double fv = 0.0;                                                 // along v_ij
-        if constexpr (Visc::enabled) fv = mimj * visc.factor(g, mui, pj.mu, irr);
+        double fp = mimj * pressure_factor(g, Pi, pj.P, irr);    // along x_ij
+        double fv = 0.0;                                           // along v_ij
+        if constexpr (Visc::enabled) visc.add(g, vij, pari, pj.vpar, irhoi, pj.irho, mimj, fp, fv);
         fxb[k] = fp * g.dx[0] + fv * vij[0];
         fyb[k] = fp * g.dx[1] + fv * vij[1];
         fzb[k] = fp * g.dx[2] + fv * vij[2];
@@ -612,8 +699,9 @@ void PairSPHCast::eval(const Wall &wall)
         drj[k] = mi * cont;
         if constexpr (Diff::enabled) {    // delta-SPH density diffusion
           const double rhoi = 1.0 / irhoi, rhoj = 1.0 / pj.irho;
-          dri[k] += diff.term(rhoi, rhoj, g.F, pj.m * pj.irho);
-          drj[k] += diff.term(rhoj, rhoi, g.F, mi * irhoi);
+          const double gx = diff.gdot(g.dx);    // g . x_ij (fourtakas)
+          dri[k] += diff.term(rhoi, rhoj, g.F, pj.m * pj.irho, gx, ti);
+          drj[k] += diff.term(rhoj, rhoi, g.F, mi * irhoi, -gx, pj.type);
         }
       }
 

@@ -10,6 +10,15 @@
 
 #include <vector>
 
+namespace sphcast {    // the policies (sphcast_physics.h)
+struct NoViscosity;
+struct LaminarViscosity;
+struct ArtificialViscosity;
+struct NoDiffusion;
+struct MolteniDiffusion;
+struct FourtakasDiffusion;
+}    // namespace sphcast
+
 namespace LAMMPS_NS {
 
 class PairSPHCast : public Pair {
@@ -39,10 +48,13 @@ class PairSPHCast : public Pair {
 
  protected:
   enum { KERNEL_CUBIC = 0, KERNEL_WENDLAND = 1 };
-  enum { VISC_NONE = 0, VISC_LAMINAR = 1 };
+  enum { VISC_NONE = 0, VISC_LAMINAR = 1, VISC_ARTIFICIAL = 2 };
+  enum { DIFF_NONE = 0, DIFF_MOLTENI = 1, DIFF_FOURTAKAS = 2 };
   int kernel_kind, visc_kind;
-  int diff_kind;        // 0 none, 1 molteni
+  double visc_alpha;    // viscosity artificial ALPHA
+  int diff_kind;
   double diff_delta;
+  double *rho0_B;       // per type rho0 / B (diffusion fourtakas)
   double **hpair;    // h per type pair as given by pair_coeff (checked to be one value)
 
   // per-particle quantities packed once per step (owned + ghost) instead of six scattered
@@ -54,9 +66,10 @@ class PairSPHCast : public Pair {
   };
   struct alignas(64) Particle {
     double v[3];
-    double P, irho, m, mu;
-    int kind;    // 1 for a wall particle of fix sphcast/wall, else 0
-    int pad;
+    double P, irho, m;
+    double vpar;    // the viscosity policy's parameter: mu (laminar), c0 (artificial)
+    int kind;       // 1 for a wall particle of fix sphcast/wall, else 0
+    int type;
   };
   std::vector<Position> pos_;
   std::vector<Particle> part_;
@@ -68,6 +81,22 @@ class PairSPHCast : public Pair {
   // dummy-particle walls, supplied by fix sphcast/wall
   class Fix *wallfix;
   int wall_model, wall_noslip, wall_approach, wallbit;
+
+  // g of fix gravity for the hydrostatic part of diffusion fourtakas, read as
+  // fix sphcast/wall reads it (the value of the last force call at setup)
+  double *gvec;
+  double glast[3];
+  int have_g;
+  void gravity(double *g);
+
+  // the policies' parameters, set once per compute()
+  void init_policy(sphcast::NoViscosity &) {}
+  void init_policy(sphcast::LaminarViscosity &) {}
+  void init_policy(sphcast::ArtificialViscosity &);
+  void init_policy(sphcast::NoDiffusion &) {}
+  void init_policy(sphcast::MolteniDiffusion &);
+  void init_policy(sphcast::FourtakasDiffusion &);
+  double diffusion_coef();
 
   template <class Kernel, class Visc, class Shift, class Diff, class Wall, int EVFLAG,
             int NEWTON_PAIR>

@@ -33,29 +33,63 @@ struct TaitEOS {
    grad_i W_ij = xij * F. */
 struct PairGeom {
   double dx[3];
+  double rsq;    // r^2 = xij . xij
   double r;
-  double F;    // (1/r) dW/dr
+  double F;      // (1/r) dW/dr
 };
 
-/* Laminar (Morris, Fox & Zhu 1997, J. Comput. Phys. 136:214) viscous term, eq. 2 second sum:
+/* Viscosity policies. Each gives its force on i for one pair, multiplied by mm = m_i m_j,
+   in two parts:
+     f_i += fx x_ij + fv v_ij
+   add() adds to fx (the pressure term's coefficient along x_ij) and sets fv. pari, parj are
+   the per-particle parameters of the policy (mu for laminar, c0 for artificial); irhoi,
+   irhoj are 1/rho. The fluid-wall policies below call the same add() with the wall's values.
+
+   Laminar (Morris, Fox & Zhu 1997, J. Comput. Phys. 136:214) viscous term, eq. 2 second sum:
      dv_i/dt += m_j (mu_i + mu_j)/(rho_i rho_j) v_ij (1/r_ij) dW_ij/dr
    The textbook form x_ij . grad_i W_ij / (r_ij^2 + eta^2) needs the regulariser eta because
    it divides by r^2; here F = (1/r) dW/dr is evaluated in closed form, finite at r = 0 for
    both kernels, so no regulariser (and no division) is needed. The two differ by the factor
-   r^2/(r^2 + (0.01 h)^2), i.e. by less than 1e-3 for r > 0.3 h.
-   Returns the scalar factor multiplying v_ij (without m_j). */
+   r^2/(r^2 + (0.01 h)^2), i.e. by less than 1e-3 for r > 0.3 h. */
 struct LaminarViscosity {
   static constexpr bool enabled = true;
-  double factor(const PairGeom &g, double mui, double muj, double irhoi_irhoj) const
+  void add(const PairGeom &g, const double *, double mui, double muj, double irhoi,
+           double irhoj, double mm, double &, double &fv) const
   {
-    return (mui + muj) * irhoi_irhoj * g.F;
+    fv = mm * ((mui + muj) * (irhoi * irhoj) * g.F);
+  }
+};
+
+/* Artificial viscosity (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30:543, with beta = 0):
+     dv_i/dt += - m_j Pi_ij grad_i W_ij,
+     Pi_ij = - alpha cbar_ij h mu_ij / rhobar_ij   if v_ij . x_ij < 0 (approaching), else 0,
+     mu_ij = h v_ij . x_ij / (r^2 + eta^2),  eta^2 = 0.01 h^2,
+     cbar_ij = (c0_i + c0_j)/2,  rhobar_ij = (rho_i + rho_j)/2.
+   Pi_ij > 0 for approaching pairs: a repulsion along x_ij. In terms of irho = 1/rho,
+     Pi_ij = - alpha h^2 (c0_i + c0_j) (v_ij . x_ij) irho_i irho_j
+             / ((r^2 + eta^2) (irho_i + irho_j)).
+   It conserves linear and angular momentum (a central force). ci, cj: the types' c0. */
+struct ArtificialViscosity {
+  static constexpr bool enabled = true;
+  double ah2 = 0.0;     // alpha h^2
+  double eta2 = 0.0;    // 0.01 h^2
+  void add(const PairGeom &g, const double *vij, double ci, double cj, double irhoi,
+           double irhoj, double mm, double &fx, double &) const
+  {
+    const double vx = vij[0] * g.dx[0] + vij[1] * g.dx[1] + vij[2] * g.dx[2];
+    const double Pi = -ah2 * (ci + cj) * vx * (irhoi * irhoj) /
+        ((g.rsq + eta2) * (irhoi + irhoj));
+    fx -= vx < 0.0 ? mm * Pi * g.F : 0.0;
   }
 };
 
 /* No physical viscosity: the term vanishes from the compiled loop. */
 struct NoViscosity {
   static constexpr bool enabled = false;
-  double factor(const PairGeom &, double, double, double) const { return 0.0; }
+  void add(const PairGeom &, const double *, double, double, double, double, double, double &,
+           double &) const
+  {
+  }
 };
 
 /* Symmetric pressure term of eq. 2 (sign corrected, see model.md):
@@ -72,22 +106,62 @@ inline double continuity(const PairGeom &g, const double *vij)
   return (vij[0] * g.dx[0] + vij[1] * g.dx[1] + vij[2] * g.dx[2]) * g.F;
 }
 
-/* Density diffusion (delta-SPH), opt-in. Molteni & Colagrossi (2009, Comput. Phys. Commun.
-   180:861): d rho_i/dt += delta h c0 sum_j V_j psi_ij . grad_i W_ij with
-   psi_ij = 2 (rho_j - rho_i) x_ji / r^2, i.e. in the Laplacian form used here
+/* Density diffusion (delta-SPH), opt-in. Each policy's term(...) is the contribution of
+   neighbour j to d rho_i/dt (fluid-fluid pairs only; not applied across fluid-wall pairs).
+
+   Molteni & Colagrossi (2009, Comput. Phys. Commun. 180:861): d rho_i/dt += delta h c0
+   sum_j V_j psi_ij . grad_i W_ij with psi_ij = 2 (rho_j - rho_i) x_ji / r^2, i.e. in the
+   Laplacian form used here
      d rho_i/dt += 2 delta h c0 sum_j V_j (rho_i - rho_j) F_ij,   F = (1/r) dW/dr,
    which damps the density noise of weakly compressible SPH (c0: the largest c0 of the
-   types). Not applied across fluid-wall pairs. */
+   types). gdot(x_ij) = g . x_ij is 0 here; gx and ti (i's type) are not used. */
 struct NoDiffusion {
   static constexpr bool enabled = false;
-  double coef = 0.0;
 };
 struct MolteniDiffusion {
   static constexpr bool enabled = true;
   double coef = 0.0;    // 2 delta h c0
-  double term(double rhoi, double rhoj, double F, double Vj) const
+  double gdot(const double *) const { return 0.0; }
+  double term(double rhoi, double rhoj, double F, double Vj, double, int) const
   {
     return coef * Vj * (rhoi - rhoj) * F;
+  }
+};
+
+/* Fourtakas, Dominguez, Vacondio & Rogers (2019, Comput. Fluids 190:346): the same term on
+   the dynamic part of the density, rho - rho^H, so that a fluid in hydrostatic balance is
+   left alone (Molteni's term diffuses the hydrostatic density gradient near a free surface,
+   where the kernel support is truncated):
+     d rho_i/dt += 2 delta h c0 sum_j V_j (rho_i - rho_j + rho^H_ji) F_ij,
+     rho^H_ji = rho^H_j - rho^H_i = rho0 [ (1 + rho0 g . x_ji / B)^(1/gamma) - 1 ]
+   (the Tait density of the hydrostatic pressure difference P^H_j - P^H_i = rho0 g . x_ji,
+   taken from P = 0 as in the paper), rho0 and B = rho0 c0^2/gamma of i's type, g the
+   gravity acceleration vector. (1 + z)^(1/gamma) - 1 is evaluated by its binomial series
+   to z^4: relative error below 0.2 z^4 for gamma >= 1 (0.15 z^4 for gamma = 7; 2e-5 at
+   |z| = 0.1); |z| < 2 h gamma |g| / c0^2 is about 3e-3 in the shipped decks (1e-11).
+   With g = 0 the term is Molteni's. gx = g . x_ij, x_ij = x_i - x_j. */
+struct FourtakasDiffusion {
+  static constexpr bool enabled = true;
+  double coef = 0.0;                  // 2 delta h c0
+  double g[3] = {0.0, 0.0, 0.0};      // gravity acceleration
+  const double *rho0 = nullptr;       // per type
+  const double *rho0_B = nullptr;     // per type rho0 / B
+  double c1 = 0.0, c2 = 0.0, c3 = 0.0, c4 = 0.0;    // binomial coefficients of 1/gamma
+  void set_gamma(double gamma)
+  {
+    const double a = 1.0 / gamma;
+    c1 = a;
+    c2 = c1 * (a - 1.0) / 2.0;
+    c3 = c2 * (a - 2.0) / 3.0;
+    c4 = c3 * (a - 3.0) / 4.0;
+  }
+  // (1 + z)^(1/gamma) - 1 for |z| << 1
+  double root1m(double z) const { return z * (c1 + z * (c2 + z * (c3 + z * c4))); }
+  double gdot(const double *xij) const { return g[0] * xij[0] + g[1] * xij[1] + g[2] * xij[2]; }
+  double term(double rhoi, double rhoj, double F, double Vj, double gx, int ti) const
+  {
+    const double rhoH = rho0[ti] * root1m(-rho0_B[ti] * gx);    // rho^H_j - rho^H_i
+    return coef * Vj * (rhoi - rhoj + rhoH) * F;
   }
 };
 
@@ -113,9 +187,13 @@ struct FickianShift {
 
 /* Fluid-wall pair terms (dummy-particle wall; the wall's P_b comes from fix sphcast/wall).
    Each returns the force on the fluid particle f (the wall gets the opposite) and the
-   contribution to d rho_f/dt. Arguments: d = x_f - x_b, F = (1/r) dW/dr, v_fb = v_f - v_b,
-   mf, mb masses, Pf, Pb pressures, irr = 1/(rho_f rho_b), n = unit normal of b into the fluid.
-   The viscous pieces use the viscosity policy's factor. */
+   contribution to d rho_f/dt. Arguments: g the pair's geometry with g.dx = x_f - x_b,
+   v_fb = v_f - v_b, mf, mb masses, Pf, Pb pressures, parf, parb the viscosity policy's
+   per-particle parameters, irhof, irhob = 1/rho, b the wall particle's index (its unit normal
+   into the fluid n and extrapolated velocity v~), vf the fluid particle's velocity.
+   The wall models' variants (approach, noslip) are runtime flags, not template parameters:
+   the wall branch of the pair loop runs scalar anyway, and the flag is the same for every
+   pair, so it costs one predicted branch and keeps the number of compiled loops down. */
 struct WallTerms {
   double f[3];
   double drho;
@@ -126,30 +204,34 @@ struct NoWall {
 };
 
 /* The paper's wall (Song et al. 2019, eqs. 6-7): momentum only along n and only while
-   repulsive (P_f + P_b > 0), a free-slip wall. Continuity (eq. 6, whose printed condition is
-   garbled): with APPROACH the literal one-sided reading of model.md, m_b v_fb . grad W only
-   while v_fb . n < 0; otherwise (default) the normal reading m_b (v_fb . n)(n . grad W):
-   sliding along the wall changes nothing, approaching raises the density, receding lowers it.
-   The one-sided form ratchets the density up near a wall at rest (docs/validation.md). */
-template <bool APPROACH> struct PaperWallT {
+   repulsive (P_f + P_b > 0), a free-slip wall with no viscous term (of either viscosity
+   policy). Continuity (eq. 6, whose printed condition is garbled): with approach the literal
+   one-sided reading of model.md, m_b v_fb . grad W only while v_fb . n < 0; otherwise
+   (default) the normal reading m_b (v_fb . n)(n . grad W): sliding along the wall changes
+   nothing, approaching raises the density, receding lowers it. The one-sided form ratchets
+   the density up near a wall at rest (docs/validation.md). */
+struct PaperWall {
   static constexpr bool enabled = true;
   const double *const *normal = nullptr;
   const double *const *vtilde = nullptr;
+  bool approach = false;
   template <class Visc>
-  WallTerms terms(const Visc &, const double *d, double F, const double *vfb, double mf,
-                  double mb, double Pf, double Pb, double muf, double mub, double irr, int b,
+  WallTerms terms(const Visc &, const PairGeom &g, const double *vfb, double mf, double mb,
+                  double Pf, double Pb, double, double, double irhof, double irhob, int b,
                   const double *) const
   {
     const double *n = normal[b];
+    const double *d = g.dx;
+    const double F = g.F;
     const double vn = vfb[0] * n[0] + vfb[1] * n[1] + vfb[2] * n[2];
     const double dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
     WallTerms t;
-    if constexpr (APPROACH)
+    if (approach)
       t.drho = vn < 0.0 ? mb * (vfb[0] * d[0] + vfb[1] * d[1] + vfb[2] * d[2]) * F : 0.0;
     else
       t.drho = mb * vn * dn * F;
     const double Ps = Pf + Pb;
-    const double fm = Ps > 0.0 ? -mf * mb * Ps * irr * F * dn : 0.0;
+    const double fm = Ps > 0.0 ? -mf * mb * Ps * (irhof * irhob) * F * dn : 0.0;
     t.f[0] = fm * n[0];
     t.f[1] = fm * n[1];
     t.f[2] = fm * n[2];
@@ -158,32 +240,39 @@ template <bool APPROACH> struct PaperWallT {
 };
 
 /* Adami, Hu & Adams (2012, J. Comput. Phys. 231:7057) generalised wall: the full pairwise
-   pressure term with P_b and the standard continuity term; with NOSLIP the viscous term
-   uses the extrapolated wall velocity v~_b = 2 v_w - (Shepard average of v_fluid at b). */
-template <bool NOSLIP> struct AdamiWall {
+   pressure term with P_b and the standard continuity term; with noslip the viscosity
+   policy's term (laminar or artificial) with the extrapolated wall velocity
+   v~_b = 2 v_w - (Shepard average of v_fluid at b) in place of v_b; free slip: no viscous
+   term. */
+struct AdamiWall {
   static constexpr bool enabled = true;
   const double *const *normal = nullptr;
   const double *const *vtilde = nullptr;
+  bool noslip = false;
   template <class Visc>
-  WallTerms terms(const Visc &visc, const double *d, double F, const double *vfb, double mf,
-                  double mb, double Pf, double Pb, double muf, double mub, double irr, int b,
-                  const double *vf) const
+  WallTerms terms(const Visc &visc, const PairGeom &g, const double *vfb, double mf,
+                  double mb, double Pf, double Pb, double parf, double parb, double irhof,
+                  double irhob, int b, const double *vf) const
   {
+    const double *d = g.dx;
     WallTerms t;
-    t.drho = mb * (vfb[0] * d[0] + vfb[1] * d[1] + vfb[2] * d[2]) * F;
-    const double fp = -mf * mb * (Pf + Pb) * irr * F;
-    t.f[0] = fp * d[0];
-    t.f[1] = fp * d[1];
-    t.f[2] = fp * d[2];
-    if constexpr (NOSLIP && Visc::enabled) {
-      PairGeom g;
-      g.F = F;
-      const double fv = mf * mb * visc.factor(g, muf, mub, irr);
-      const double *vt = vtilde[b];
-      t.f[0] += fv * (vf[0] - vt[0]);
-      t.f[1] += fv * (vf[1] - vt[1]);
-      t.f[2] += fv * (vf[2] - vt[2]);
+    t.drho = mb * (vfb[0] * d[0] + vfb[1] * d[1] + vfb[2] * d[2]) * g.F;
+    const double mm = mf * mb;
+    double fx = -mm * (Pf + Pb) * (irhof * irhob) * g.F, fv = 0.0;
+    if constexpr (Visc::enabled) {
+      if (noslip) {
+        const double *vt = vtilde[b];
+        const double vrel[3] = {vf[0] - vt[0], vf[1] - vt[1], vf[2] - vt[2]};
+        visc.add(g, vrel, parf, parb, irhof, irhob, mm, fx, fv);
+        t.f[0] = fx * d[0] + fv * vrel[0];
+        t.f[1] = fx * d[1] + fv * vrel[1];
+        t.f[2] = fx * d[2] + fv * vrel[2];
+        return t;
+      }
     }
+    t.f[0] = fx * d[0];
+    t.f[1] = fx * d[1];
+    t.f[2] = fx * d[2];
     return t;
   }
 };

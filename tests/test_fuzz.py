@@ -284,15 +284,17 @@ def flat(items):
 
 # ------------------------------------------------------------------ pair_style sphcast
 PS_WORDS = ["kernel", "viscosity", "gamma", "pb", "diffusion", "cubic", "wendland", "laminar",
-            "none", "molteni", "shifting", "quintic"]
+            "none", "molteni", "fourtakas", "artificial", "shifting", "quintic"]
 ps_vocab = st.sampled_from(PS_WORDS) | ANY
 ps_item = st.one_of(
-    st.tuples(st.just("viscosity"), pick(["laminar", "none"])),
+    st.tuples(st.just("viscosity"), pick(["laminar", "none"], ["artificial"])),
+    st.tuples(st.just("viscosity"), st.just("artificial"), pick(["0.1", "1", "0.02"],
+                                                                ["0", "2", "1e-310", "-0.1"])),
     st.tuples(st.just("gamma"), pick(["7", "1", "3.5"], ["0.5", "1e300", "-7", "0"])),
     st.tuples(st.just("pb"), pick(["0", "2.0", "1e5"], ["-1", "1e300", "-0"])),
-    st.tuples(st.just("diffusion"), pick(["none"], ["molteni"])),
-    st.tuples(st.just("diffusion"), st.just("molteni"), pick(["0.1", "1", "0.5"],
-                                                             ["0", "2", "1e-310", "-0.1"])),
+    st.tuples(st.just("diffusion"), pick(["none"], ["molteni", "fourtakas"])),
+    st.tuples(st.just("diffusion"), pick(["molteni", "fourtakas"]),
+              pick(["0.1", "1", "0.5"], ["0", "2", "1e-310", "-0.1"])),
 )
 ps_kernel = st.tuples(st.just("kernel"), pick(["cubic", "wendland"]))
 
@@ -320,10 +322,17 @@ def pair_style_valid(t) -> bool:
                 return False
             kernel = True
         elif k == "viscosity":
-            if v not in ("laminar", "none"):
+            if v == "artificial":    # artificial ALPHA, 0 < ALPHA <= 1
+                if i + 2 >= len(t):
+                    return False
+                x = num(t[i + 2])
+                if x is None or not 0.0 < x <= 1.0:
+                    return False
+                i += 1
+            elif v not in ("laminar", "none"):
                 return False
         elif k == "diffusion":
-            if v == "molteni":
+            if v in ("molteni", "fourtakas"):
                 if i + 2 >= len(t):
                     return False
                 x = num(t[i + 2])
