@@ -676,7 +676,10 @@ void PairSPHCast::eval(const Wall &wall)
             gf.dx[1] = s * g.dx[1];
             gf.dx[2] = s * g.dx[2];
             const double vfb[3] = {s * vij[0], s * vij[1], s * vij[2]};
-            const WallTerms t = wall.terms(visc, gf, vfb, pf.m, pw.m, pf.P, pw.P, pf.vpar,
+            // a wall pushes and never pulls: the fluid's tension (P < pb) is left out of the
+            // wall term, or metal stretched below rho0 (a falling stream) is drawn into it
+            const WallTerms t = wall.terms(visc, gf, vfb, pf.m, pw.m, std::max(pf.P, pb), pw.P,
+                                           pf.vpar,
                                            pw.vpar, pf.irho, pw.irho, iwall ? i : j, pf.v);
             // force on i: +t.f if i is the fluid, -t.f if i is the wall
             fxb[k] = s * t.f[0];

@@ -57,11 +57,12 @@ def test_nothing_leaks(plate_run):
     out, s, fill, _ = plate_run
     assert s["max_outside"] == 0
     assert np.all(fill[:, 5] == 0)
-    # no atom lost: final atom count = wall particles + injected
+    # no atom lost: final atom count = wall particles + injected + the inlet's buffer
     nwall = int(next(l.split()[0] for l in (out / "data.plate").read_text().splitlines()
                      if l.endswith(" atoms")))
     m = RHO0 * DX**3
-    assert fill[-1, 7] == nwall + round(fill[-1, 6] / m)
+    buffer = 3 * 25                               # buffer 3 layers of the 5 x 5 patch
+    assert fill[-1, 7] == nwall + round(fill[-1, 6] / m) + buffer
     # and the metal inside the cavity is all the metal injected
     assert fill[-1, 2] == pytest.approx(fill[-1, 6], rel=1e-9)
 
@@ -87,5 +88,20 @@ def test_surface_higher_in_the_middle(plate_run):
     _, s, _, _ = plate_run
     t3 = s["instants"][2]
     assert t3["plate_fraction"] >= 0.4, t3
-    # t3: metal still enters in the middle: the middle is at least a particle higher
-    assert t3["middle_minus_sides"] > DX, t3
+    # t3: metal still enters in the middle: the middle is higher, by more than half a
+    # particle (measured: 2.3 mm with the inlet buffer, 4.5 mm without)
+    assert t3["middle_minus_sides"] > 0.5 * DX, t3
+
+
+def test_metal_packs_near_the_lattice_density(plate_run):
+    """The metal that has gathered in the runner holds close to one particle per lattice
+    site: fix sphcast/inlet's buffer gives an entering particle its full kernel. Without it
+    (buffer 0) the continuity density keeps a +0.3 rho0 offset from the inlet and the runner
+    packs at 0.53-0.56 (docs/casting.md); with buffer 3 it was 0.80-0.82."""
+    out, _, _, _ = plate_run
+    fr = fillmod.read_frames(out)[-1]
+    x = fr["x"]
+    lo, hi = np.array([0.06, 0.0, 0.0]), np.array([0.10, 0.006, 0.008])
+    n = np.all((x >= lo) & (x <= hi), axis=1).sum()
+    occupancy = n * DX**3 / np.prod(hi - lo)
+    assert occupancy > 0.72, occupancy
