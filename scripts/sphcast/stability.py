@@ -1,0 +1,597 @@
+"""Stability suite (issue 6): hard cases for sphcast and for LAMMPS' stock SPH styles.
+
+    python -m sphcast.stability [--size full|ci] [--cases A,B] [--setups A,B] [--force]
+                                [--work results/stability] [--out docs] [--timeout S] [--list]
+
+Each case is a shipped deck run under the wheel's ``lmp`` (``mpirun -np 2`` for the MPI
+case) with ``-var diag inputs/stability/diag.lmp``, which writes one row of diagnostics
+every few steps (``stability.diag``); :func:`judge` reads the rows. A run *survives* when
+
+* it ends without a LAMMPS error, and every value in every row is finite (no NaN or inf);
+* no fluid particle is lost (``thermo_modify lost warn``: the count is kept);
+* no fluid particle is inside a wall (past the centre of the first layer of wall particles);
+* max |rho/rho0 - 1| over the fluid stays below 3 %;
+* the kinetic energy stays bounded: KE + PE never exceeds its start plus what an inlet
+  brought in by more than 1 % of M g L (M the fluid mass, L the case's height);
+* the adaptive step (sphcast, fix sphcast/integrate dt/cfl) stays above 0.1 of its start
+  value, the acoustic step C h / c0 of fluid at rest (stock setups run at a fixed step);
+* where the case measures it, the flow got where it should (the jet across the cavity,
+  the pour to the floor, water over the baffle).
+
+``--size full`` runs the sizes of docs/stability.md and writes docs/stability.md and
+docs/stability.json; ``--size ci`` the sizes of tests/test_stability.py. Finished runs are
+kept in ``--work`` (one folder per case, setup and size, with the log, the diagnostics and
+``result.json``) and reused unless ``--force`` or their variables or inputs (deck,
+diag.lmp, the plugin's shared object) changed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .bench import find_deck as _find_deck
+
+_TREE = Path(__file__).resolve().parents[2] / "inputs"   # the source tree, when run from it
+
+
+def find_deck(name: str) -> Path:
+    """inputs/NAME of the source tree this module is in, else where sphcast.bench finds it."""
+    p = _TREE / name
+    return p if p.exists() else _find_deck(name)
+
+# pass thresholds
+RHO_TOL = 0.03          # max |rho/rho0 - 1|
+ENERGY_TOL = 0.01       # (E - E0 - E_in) / (M g L)
+DT_FLOOR = 0.1          # min dt / dt(step 0), adaptive setups
+COLUMNS = ["step", "time", "dt", "atoms", "nfluid", "drho_max", "drho_sum", "ke", "sum_my",
+           "inside", "vmax", "mass", "nin", "ein", "progress", "ymax"]
+
+
+@dataclass
+class Setup:
+    """One way of running a case: a deck and its variables."""
+    label: str
+    deck: str
+    vars: dict
+    adaptive: bool = True          # fix sphcast/integrate dt/cfl
+    column: str = ""               # its column in the survival table (default: label)
+
+    def __post_init__(self):
+        self.column = self.column or self.label
+
+
+@dataclass
+class Case:
+    name: str
+    title: str
+    setups: list[Setup]
+    vars: dict                     # for every setup
+    sizes: dict                    # size -> vars
+    g: float
+    lref: float                    # height scale of the energy bound
+    np: int = 1
+    progress: tuple | None = None  # (minimum, what it measures)
+    note: str = ""
+
+
+A = 0.05715                        # the dam-break column width (in.dambreak)
+STOCK = "stock (sph/taitwater(/morris) + fix sph + sph/stationary)"
+
+
+def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
+    s = [Setup("sphcast, Adami wall", "dambreak/in.dambreak", {"wall": "adami"}),
+         Setup("sphcast, paper wall", "dambreak/in.dambreak", {"wall": "paper"}),
+         Setup("sphcast, stock sph/stationary wall", "dambreak/in.dambreak", {"wall": "stationary"}),
+         Setup("stock sph/taitwater + sph/stationary", "dambreak/in.dambreak_stock",
+               dict(extra_stock or {}), adaptive=False, column=STOCK)]
+    return s
+
+
+def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
+    extra = [Setup("sphcast, Adami wall, inlet buffer 3", deck,
+                   {"style": "sphcast", "wall": "adami", "buffer": 3})] if buffer else []
+    return [Setup("sphcast, Adami wall", deck, {"style": "sphcast", "wall": "adami"}), *extra,
+            Setup("sphcast, paper wall", deck, {"style": "sphcast", "wall": "paper"}),
+            Setup("sphcast, stock sph/stationary wall", deck, {"style": "sphcast", "wall": "stationary"}),
+            Setup("stock sph/taitwater + sph/stationary", deck, {"style": "stock"}, adaptive=False,
+                  column=STOCK)]
+
+
+CASES: list[Case] = [
+    Case("dambreak_T8", "Violent dam break to T = 8 (impact on the far wall, run-up, "
+         "overturning wave, re-entry)", _tank_setups(),
+         vars={"Tend": 8.0, "Htfac": 12.0},
+         sizes={"ci": {"ndx": 10}, "full": {"ndx": 30}}, g=9.81, lref=2 * A),
+    Case("jet", "3 m/s jet through a 6 mm slot into a closed cavity (thin 3D, aluminium, "
+         "30 % of the cavity poured)", _style_setups("stability/in.jet", buffer=True),
+         vars={"gate": "side", "V": 3.0, "slot": 0.006, "fill": 0.3},
+         sizes={"ci": {"dx": 0.002, "nz": 3, "tend": 0.03},
+                "full": {"dx": 0.001, "nz": 3, "tend": 0.05}},
+         g=9.81, lref=0.04, progress=(0.9, "jet front x / cavity length")),
+    Case("baffle", "Sharp 90-degree corners and a wall 3 particles thick: dam break over a "
+         "thin baffle (a/2 high) to T = 8", _style_setups("stability/in.baffle"),
+         vars={"Tend": 8.0, "Htfac": 12.0},
+         sizes={"ci": {"ndx": 10}, "full": {"ndx": 30}}, g=9.81, lref=2 * A,
+         progress=(0.05, "fraction of the water past the baffle")),
+    Case("inviscid", "Zero physical viscosity, density diffusion on (molteni 0.1): dam break "
+         "to T = 8 (stock: alpha = 0, it has no diffusion)", _tank_setups({"alpha": 0.0}),
+         vars={"Tend": 8.0, "Htfac": 12.0, "mu": 0.0, "diff": "molteni 0.1"},
+         sizes={"ci": {"ndx": 10}, "full": {"ndx": 30}}, g=9.81, lref=2 * A),
+    Case("hydrostatic", "Hydrostatic tank for many steps (Adami's tank, H/dx = 20: "
+         "1e5 steps; CI: 4000)",
+         [Setup("sphcast, Adami wall", "hydrostatic/in.hydrostatic", {"model": "adami"}),
+          Setup("sphcast, paper wall", "hydrostatic/in.hydrostatic", {"model": "paper"}),
+          Setup("stock sph/taitwater/morris + sph/stationary", "stability/in.hydrostatic_stock",
+                {}, adaptive=False, column=STOCK)],
+         vars={},
+         sizes={"ci": {"ndx": 10, "steps": 4000}, "full": {"ndx": 20, "steps": 100000}},
+         g=1.0, lref=0.9),
+    Case("mpi", "Particles crossing MPI subdomain boundaries at speed: the dam break of "
+         "dambreak_T8 on 2 ranks (2 x 1 grid, the surge and the re-entry cross x = 2.6 a)",
+         _tank_setups(),
+         vars={"Tend": 8.0, "Htfac": 12.0, "procs": "2 1 1"},
+         sizes={"ci": {"ndx": 10}, "full": {"ndx": 30}}, g=9.81, lref=2 * A, np=2),
+    Case("inlet", "Inlet start-up: poured at 0.5 m/s through a 6 mm slot in the ceiling of "
+         "the closed cavity (thin 3D), the first layers between the wall particles, the "
+         "fall and the impact on the floor", _style_setups("stability/in.jet", buffer=True),
+         vars={"gate": "top", "V": 0.5, "slot": 0.006, "fill": 0.3},
+         sizes={"ci": {"dx": 0.002, "nz": 3, "tend": 0.08},
+                "full": {"dx": 0.001, "nz": 3, "tend": 0.1}},
+         g=9.81, lref=0.04, progress=(0.9, "fall / cavity height")),
+]
+# the stock dam-break deck takes no wall, mu, diff or procs of the sphcast deck
+_STOCK_DROP = {"dambreak/in.dambreak_stock": {"wall", "mu", "diff"}}
+
+
+def case_by_name(name: str) -> Case:
+    for c in CASES:
+        if c.name == name:
+            return c
+    raise KeyError(f"no stability case {name!r}: {', '.join(c.name for c in CASES)}")
+
+
+def run_vars(case: Case, setup: Setup, size: str) -> dict:
+    v = {**case.vars, **case.sizes[size], **setup.vars}
+    for k in _STOCK_DROP.get(setup.deck, ()):
+        v.pop(k, None)
+    return {k: str(x) for k, x in v.items()}
+
+
+def diag_deck() -> Path:
+    return find_deck("stability/diag.lmp")
+
+
+def read_diag(path: Path) -> np.ndarray:
+    rows = []
+    for line in Path(path).read_text().splitlines():
+        if not line.strip() or line.startswith("#"):
+            continue
+        parts = line.split()
+        if len(parts) != len(COLUMNS):
+            continue                           # a row cut off by a crash
+        rows.append([float(p) for p in parts])   # 'nan', '-nan', 'inf' parse as floats
+    return np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+
+
+def judge(rows: np.ndarray, *, g: float, lref: float, adaptive: bool, finished: bool = True,
+          progress_min: float | None = None) -> dict:
+    """Stability verdict of one run from its diagnostics rows (columns COLUMNS)."""
+    col = {c: i for i, c in enumerate(COLUMNS)}
+    out: dict = {"rows": int(len(rows))}
+    fails: list[str] = []
+    kinds: list[str] = []
+
+    def fail(kind: str, text: str) -> None:
+        fails.append(text)
+        if kind not in kinds:
+            kinds.append(kind)
+
+    if not finished:
+        fail("run", "run failed")
+    if len(rows) == 0:
+        fail("run", "no diagnostics")
+        return {**out, "survived": False, "fails": fails, "fail_kinds": kinds}
+    r = {c: rows[:, i] for c, i in col.items()}
+    finite = bool(np.isfinite(rows).all())
+    out["finite"] = finite
+    if not finite:
+        bad = int(np.argmax(~np.isfinite(rows).all(axis=1)))
+        out["first_nonfinite_step"] = int(r["step"][bad]) if np.isfinite(r["step"][bad]) else None
+        fail("nan", "NaN/inf")
+    n0 = r["nfluid"][0] - r["nin"][0]
+    lost = n0 + r["nin"] - r["nfluid"]
+    out["lost"] = int(np.nanmax(lost)) if np.isfinite(lost).any() else -1
+    if not out["lost"] == 0:
+        fail("lost", f"lost {out['lost']}")
+    out["inside"] = int(np.nanmax(r["inside"])) if np.isfinite(r["inside"]).any() else -1
+    if out["inside"] != 0:
+        fail("inside", f"{out['inside']} inside a wall")
+    drho = r["drho_max"]
+    out["drho_max"] = float(np.nanmax(drho)) if np.isfinite(drho).any() else float("nan")
+    if not out["drho_max"] < RHO_TOL:
+        fail("rho", f"density off by {100 * out['drho_max']:.1f} %")
+    if np.isfinite(drho).any():
+        out["drho_max_time"] = float(r["time"][int(np.nanargmax(drho))])
+        out["drho_over_rows"] = float(np.mean(drho >= RHO_TOL))   # share of the samples above
+    energy = r["ke"] + g * r["sum_my"]
+    mass = float(np.nanmax(r["mass"])) if np.isfinite(r["mass"]).any() else 0.0
+    scale = mass * g * lref
+    gain = (energy - energy[0] - r["ein"]) / scale if scale > 0 else np.zeros_like(energy)
+    out["energy_gain"] = float(np.nanmax(gain)) if np.isfinite(gain).any() else float("nan")
+    out["ke_max"] = float(np.nanmax(r["ke"])) if np.isfinite(r["ke"]).any() else float("nan")
+    if not out["energy_gain"] < ENERGY_TOL:
+        fail("energy", f"energy gain {out['energy_gain']:.3f} MgL")
+    dt = r["dt"]
+    out["dt_min_ratio"] = float(np.nanmin(dt) / dt[0]) if dt[0] > 0 else float("nan")
+    if adaptive and not out["dt_min_ratio"] > DT_FLOOR:
+        fail("dt", f"dt fell to {out['dt_min_ratio']:.3f} dt0")
+    out["vmax"] = float(np.nanmax(r["vmax"])) if np.isfinite(r["vmax"]).any() else float("nan")
+    out["ymax"] = float(np.nanmax(r["ymax"])) if np.isfinite(r["ymax"]).any() else float("nan")
+    if progress_min is not None:
+        out["progress"] = float(np.nanmax(r["progress"]))
+        if not out["progress"] >= progress_min:
+            fail("progress", f"flow stalled (progress {out['progress']:.2f} < {progress_min})")
+    # when each criterion first failed (simulated time), and the first of them
+    t = r["time"]
+    with np.errstate(invalid="ignore"):
+        bad = {"nan": ~np.isfinite(rows).all(axis=1), "lost": lost > 0, "inside": r["inside"] > 0,
+               "rho": drho >= RHO_TOL, "energy": gain >= ENERGY_TOL}
+        if adaptive:
+            bad["dt"] = dt / dt[0] <= DT_FLOOR
+    out["fail_times"] = {k: float(t[np.argmax(b)]) for k, b in bad.items() if b.any()}
+    out["t_first_fail"] = min(out["fail_times"].values()) if out["fail_times"] else None
+    out["t_end"] = float(r["time"][-1])
+    out["steps"] = int(r["step"][-1])
+    out["particles"] = int(r["atoms"][-1])
+    out["fluid"] = int(r["nfluid"][-1])
+    out["fails"] = fails
+    out["fail_kinds"] = kinds
+    out["survived"] = not fails
+    return out
+
+
+def _mpirun() -> str:
+    exe = Path(sys.executable).parent / "mpirun"
+    return str(exe) if exe.exists() else "mpirun"
+
+
+def command(case: Case, setup: Setup, size: str, diagevery: int = 10) -> list[str]:
+    from . import lmp_command
+
+    cmd = lmp_command() + ["-in", str(find_deck(setup.deck)), "-nocite", "-log", "log.lammps",
+                           "-screen", "none"]
+    for k, v in {**run_vars(case, setup, size), "diag": str(diag_deck()),
+                 "diagfile": "stability.diag", "diagevery": str(diagevery)}.items():
+        cmd += ["-var", k, v]
+    if case.np > 1:
+        cmd = [_mpirun(), "-np", str(case.np)] + cmd
+    return cmd
+
+
+def shell_command(case: Case, setup: Setup, size: str) -> str:
+    """The run as a person would type it from the source tree."""
+    parts = (["mpirun", "-np", str(case.np)] if case.np > 1 else []) + \
+        ["lmp", "-in", f"inputs/{setup.deck}", "-var", "diag", "inputs/stability/diag.lmp"]
+    for k, v in run_vars(case, setup, size).items():
+        parts += ["-var", k, f'"{v}"' if " " in v else v]
+    return " ".join(parts)
+
+
+def _slug(s: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", s.lower()).strip("-")
+
+
+def run_one(case: Case, setup: Setup, size: str, work: Path | str, timeout: float | None = None,
+            force: bool = False) -> dict:
+    """Run one case with one setup in work/<size>/<case>--<setup>/ and judge it."""
+    d = Path(work) / size / f"{case.name}--{_slug(setup.label)}"
+    d.mkdir(parents=True, exist_ok=True)
+    res_file = d / "result.json"
+    vars_ = run_vars(case, setup, size)
+    if res_file.exists() and not force:
+        old = json.loads(res_file.read_text())
+        if (old.get("vars") == vars_ and old.get("inputs_sha1") == _inputs_sha1(setup)
+                and not _PLUGIN_MISSING.search(old.get("message", ""))):
+            return old
+    for attempt in range(3):
+        res = _run(case, setup, size, d, vars_, timeout)
+        if not _PLUGIN_MISSING.search(res["message"]):
+            break
+        time.sleep(60)             # the plugin is being rebuilt: try again in a minute
+    return res
+
+
+# the plugin could not be loaded (it is being rebuilt): not a result
+_PLUGIN_MISSING = re.compile(r"Unrecognized (pair|fix|compute) style '(sph|sphcast)")
+
+
+def _inputs_sha1(setup: Setup) -> str:
+    """SHA-1 of the deck, diag.lmp and the plugin: a result of other inputs is not reused."""
+    import hashlib
+
+    h = hashlib.sha1()
+    for p in (find_deck(setup.deck), diag_deck(), _plugin_file()):
+        if p is not None:
+            h.update(p.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def _plugin_file() -> Path | None:
+    """The sphcastplugin.so that lmp loads under run_env()."""
+    for d in run_env().get("LAMMPS_PLUGIN_PATH", "").split(":"):
+        if d and (Path(d) / "sphcastplugin.so").exists():
+            return Path(d) / "sphcastplugin.so"
+    return None
+
+
+def run_env() -> dict:
+    """lmp's environment; from a source tree without a built plugin (PYTHONPATH=scripts),
+    the installed package's plugin."""
+    from . import lmp_env, plugin_path
+
+    env = lmp_env()
+    if not Path(plugin_path()).exists():
+        for base in map(Path, sys.path):
+            lib = base / "sphcast" / "lib"
+            if (lib / "sphcastplugin.so").exists():
+                env["LAMMPS_PLUGIN_PATH"] = f"{lib}:{env.get('LAMMPS_PLUGIN_PATH', '')}"
+                break
+    return env
+
+
+def _run(case: Case, setup: Setup, size: str, d: Path, vars_: dict, timeout) -> dict:
+    res_file = d / "result.json"
+    for f in ("stability.diag", "log.lammps", "result.json"):
+        (d / f).unlink(missing_ok=True)
+    cmd = command(case, setup, size)
+    t0 = time.perf_counter()
+    message = ""
+    try:
+        p = subprocess.run(cmd, cwd=d, env=run_env(), capture_output=True, text=True,
+                           timeout=timeout)
+        rc = p.returncode
+        text = p.stdout + p.stderr
+    except subprocess.TimeoutExpired as e:
+        rc = "timeout"
+        text = (e.stdout or b"").decode(errors="replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
+        message = f"timeout after {timeout} s"
+    wall = time.perf_counter() - t0
+    log = (d / "log.lammps").read_text(errors="replace") if (d / "log.lammps").exists() else ""
+    errs = [s for s in (log + "\n" + text).splitlines() if s.startswith("ERROR")]
+    if errs and not message:     # the last ERROR line without its prefix and source location
+        message = _clean(errs[-1])
+    if case.np > 1:
+        m = re.search(r"(\d+) by (\d+) by (\d+) MPI processor grid", log)
+        grid = "x".join(m.groups()) if m else "?"
+    else:
+        grid = "1x1x1"
+    finished = rc == 0 and not errs
+    if rc != 0 and not message:
+        message = f"exit status {rc}"
+    diag = d / "stability.diag"
+    rows = read_diag(diag) if diag.exists() else np.zeros((0, len(COLUMNS)))
+    v = judge(rows, g=case.g, lref=case.lref, adaptive=setup.adaptive, finished=finished,
+              progress_min=case.progress[0] if case.progress else None)
+    if case.np > 1 and grid == "1x1x1":
+        v["fails"].append("ran on one rank")
+        v["fail_kinds"].append("run")
+        v["survived"] = False
+    res = {"case": case.name, "setup": setup.label, "size": size, "deck": f"inputs/{setup.deck}",
+           "vars": vars_, "inputs_sha1": _inputs_sha1(setup), "np": case.np, "grid": grid, "rc": rc, "message": message,
+           "wall_s": round(wall, 2), "command": shell_command(case, setup, size), **v}
+    tmp = res_file.with_suffix(".tmp")
+    tmp.write_text(json.dumps(res, indent=1, default=_json_default))
+    os.replace(tmp, res_file)
+    return res
+
+
+def _json_default(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    raise TypeError(type(o))
+
+
+def _machine() -> str:
+    cpu = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{platform.machine()}, {os.cpu_count()} cores{', ' + cpu if cpu else ''}"
+
+
+def _clean(message: str) -> str:
+    """A LAMMPS error for a table cell: no prefix, no source location, no '|'."""
+    m = re.sub(r" \([^()]*\.cpp:\d+\)$", "", re.sub(r"^ERROR( on proc \d+)?: ", "", message))
+    return m.replace("|", "/")
+
+
+def _build() -> str:
+    """The source tree's commit and the plugin the runs loaded (with its build time)."""
+    so = _plugin_file()
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        head = ""
+    plug = (f"plugin built {time.strftime('%Y-%m-%d %H:%M', time.gmtime(so.stat().st_mtime))} UTC"
+            if so else "plugin not found")
+    return (f"source at commit {head}, " if head else "") + plug
+
+
+def _f(x, fmt="{:.3f}"):
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "nan"
+    return fmt.format(x)
+
+
+def write_markdown(results: list[dict], path: Path, size: str, argv: list[str],
+                   meta: dict | None = None) -> None:
+    meta = meta or {}
+    by_case: dict[str, list[dict]] = {}
+    for r in results:
+        by_case.setdefault(r["case"], []).append(r)
+    column = {(c.name, s.label): s.column for c in CASES for s in c.setups}
+    widest = max(CASES, key=lambda c: len(c.setups))      # its order for the table's columns
+    setups = [s.column for s in widest.setups]
+    setups += [col for col in dict.fromkeys(column.values()) if col not in setups]
+    total = sum(r["wall_s"] for r in results)
+    L = ["# Stability", "",
+         "Made by `" + " ".join(["python -m sphcast.stability"] + argv) + "` (from the source tree; "
+         f"{meta.get('date', time.strftime('%Y-%m-%d'))}, {meta.get('machine', _machine())}, "
+         f"{meta.get('build', _build())}, one run at a time, "
+         f"{total / 60:.1f} min of runs). "
+         "The numbers below and `docs/stability.json` come from that run. CI runs the same cases "
+         "at lower resolution in `tests/test_stability.py` (`--size ci`).", "",
+         "A run **survives** when it ends without a LAMMPS error and with no NaN or inf in its "
+         "diagnostics, loses no fluid particle, leaves none inside a wall (past the centre of "
+         "the first layer of wall particles), keeps max |rho/rho0 - 1| below "
+         f"{100 * RHO_TOL:.0f} %, keeps the kinetic energy bounded (KE + PE never more than "
+         f"{100 * ENERGY_TOL:.0f} % of M g L above its start plus what the inlet brought in), keeps the adaptive step above "
+         f"{DT_FLOOR} of the acoustic step at rest (sphcast; stock runs at a fixed step), and, "
+         "where the case measures it, the flow gets where it should. The diagnostics are "
+         "written every 10 steps by `inputs/stability/diag.lmp` (`-var diag`), which every deck "
+         "of the suite includes before its run; `sphcast.stability.judge` reads them.", "",
+         "## Which setups survive which case", "",
+         "| case | " + " | ".join(setups) + " |",
+         "|---|" + "---|" * len(setups)]
+    for c in CASES:
+        if c.name not in by_case:
+            continue
+        cells = []
+        for s in setups:
+            r = next((x for x in by_case[c.name] if column.get((c.name, x["setup"])) == s), None)
+            if r is None:
+                cells.append("n/a")
+            elif r["survived"]:
+                cells.append(f"yes ({100 * r['drho_max']:.1f} %)")
+            else:
+                when = f" (from t = {r['t_first_fail']:.3g} s)" if r.get("t_first_fail") is not None else ""
+                cells.append("**no**: " + "; ".join(r["fails"]) + when)
+        L.append(f"| {c.name} | " + " | ".join(cells) + " |")
+    L += ["", "'yes (x %)': survived, x the largest abs(rho/rho0 - 1). 'no': what failed, and "
+          "(from t = ...) the simulated time at which the first of the criteria failed. 'n/a': the "
+          "case has no such setup (the hydrostatic deck has no stock-wall option for sphcast).", "",
+          "## Cases", ""]
+    for c in CASES:
+        if c.name not in by_case:
+            continue
+        any_r = by_case[c.name][0]
+        L += [f"### {c.name}", "", c.title + ".", ""]
+        if c.progress:
+            L += [f"Progress: {c.progress[1]} (at least {c.progress[0]}).", ""]
+        L += ["| setup | survived | max abs(rho/rho0-1) | lost | inside wall | energy gain (M g L) | "
+              "min dt/dt0 | max abs(v) (m/s) | max y (m) | " + ("progress | " if c.progress else "") +
+              "t end (s) | steps | particles | wall time (s) | LAMMPS message |",
+              "|---|---|---|---|---|---|---|---|---|" + ("---|" if c.progress else "") + "---|---|---|---|---|"]
+        for r in by_case[c.name]:
+            L.append("| " + " | ".join([
+                r["setup"], "yes" if r["survived"] else "**no**",
+                _f(r.get("drho_max"), "{:.4f}"), str(r.get("lost", "")), str(r.get("inside", "")),
+                _f(r.get("energy_gain"), "{:.4f}"),
+                _f(r.get("dt_min_ratio"), "{:.3f}") + ("" if r.get("adaptive", True) else ""),
+                _f(r.get("vmax"), "{:.3g}"), _f(r.get("ymax"), "{:.3g}")] +
+                ([_f(r.get("progress"), "{:.2f}")] if c.progress else []) + [
+                _f(r.get("t_end"), "{:.4g}"), str(r.get("steps", "")), str(r.get("particles", "")),
+                _f(r["wall_s"], "{:.1f}"), _clean(r.get("message") or "")]) + " |")
+        L += ["", "Commands (from the source tree):", "", "```"]
+        for r in by_case[c.name]:
+            L.append(r["command"])
+        L += ["```", ""]
+    # the hand-written findings between the markers survive a regeneration
+    notes = ""
+    if path.exists():
+        m = re.search(re.escape(NOTES[0]) + r".*?" + re.escape(NOTES[1]), path.read_text(), re.S)
+        notes = m.group(0) if m else ""
+    if not notes:
+        notes = f"{NOTES[0]}\n## Findings\n\n(none written yet)\n{NOTES[1]}"
+    k = L.index("## Cases")
+    L[k:k] = [notes, ""]
+    path.write_text("\n".join(L) + "\n")
+
+
+NOTES = ("<!-- findings: kept by python -m sphcast.stability -->", "<!-- /findings -->")
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ap = argparse.ArgumentParser(prog="python -m sphcast.stability", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--size", default="full", choices=["full", "ci"])
+    ap.add_argument("--cases", default="", help="comma list of case names (default: all)")
+    ap.add_argument("--setups", default="", help="comma list of setup words to keep (adami, paper, stationary, stock)")
+    ap.add_argument("--work", default="results/stability")
+    ap.add_argument("--out", default="docs", help="folder for stability.md and stability.json ('' : none)")
+    ap.add_argument("--timeout", type=float, default=None, help="seconds per run")
+    ap.add_argument("--force", action="store_true", help="rerun finished runs")
+    ap.add_argument("--list", action="store_true", help="print the runs and stop")
+    ap.add_argument("--report", action="store_true",
+                    help="only rewrite OUT/stability.md from OUT/stability.json (runs nothing)")
+    a = ap.parse_args(argv)
+    if a.report:
+        data = json.loads((Path(a.out) / "stability.json").read_text())
+        write_markdown(data["results"], Path(a.out) / "stability.md", data["size"],
+                       data.get("argv", ["--size", data["size"]]), data)
+        return 0
+    names = [s for s in a.cases.split(",") if s] or [c.name for c in CASES]
+    keep = [s for s in a.setups.split(",") if s]
+    runs = []
+    for n in names:
+        c = case_by_name(n)
+        for s in c.setups:
+            if keep and not any(k in s.label for k in keep):
+                continue
+            runs.append((c, s))
+    if a.list:
+        for c, s in runs:
+            print(f"{c.name:12s} {s.label:45s} {shell_command(c, s, a.size)}")
+        return 0
+    results = []
+    for i, (c, s) in enumerate(runs, 1):
+        r = run_one(c, s, a.size, a.work, timeout=a.timeout, force=a.force)
+        r["adaptive"] = s.adaptive
+        results.append(r)
+        print(f"[{i:2d}/{len(runs)}] {c.name:12s} {s.label:45s} "
+              f"{'ok  ' if r['survived'] else 'FAIL'} {r['wall_s']:7.1f} s  "
+              f"drho {_f(r.get('drho_max'), '{:.4f}')}  {'; '.join(r['fails'])}", flush=True)
+    if a.out:
+        out = Path(a.out)
+        out.mkdir(parents=True, exist_ok=True)
+        all_res = results
+        jf = out / "stability.json"
+        if set(names) != {c.name for c in CASES} or keep:
+            # a partial rerun: keep the other runs of the same size from the last report
+            if jf.exists():
+                old = json.loads(jf.read_text())
+                if old.get("size") == a.size:
+                    done = {(r["case"], r["setup"]) for r in results}
+                    all_res = [r for r in old["results"] if (r["case"], r["setup"]) not in done] + results
+                    order = {(c.name, s.label): k for k, (c, s) in
+                             enumerate((c, s) for c in CASES for s in c.setups)}
+                    all_res.sort(key=lambda r: order.get((r["case"], r["setup"]), 1e9))
+        data = {"size": a.size, "date": time.strftime("%Y-%m-%d"), "machine": _machine(),
+                "build": _build(), "argv": argv, "results": all_res}
+        jf.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
+        write_markdown(all_res, out / "stability.md", a.size, argv, data)
+    return 0 if all(r["survived"] for r in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,192 @@
+"""Stability suite (issue 6) at low resolution: the cases of ``sphcast.stability`` at
+``--size ci`` (docs/stability.md has the full-size table), for sphcast and for the stock
+styles, each judged by ``sphcast.stability.judge`` from the diagnostics that
+inputs/stability/diag.lmp writes every 10 steps.
+
+Pass means: no LAMMPS error, no NaN or inf, no lost fluid particle, none inside a wall,
+max |rho/rho0 - 1| < 3 %, KE + PE never above its start plus the inflow by 1 % of M g L, the
+adaptive step above 0.1 of the acoustic step at rest, and the flow where it should be.
+
+Some setups do not meet every criterion at this resolution. KNOWN lists what each of them
+misses, as measured with ``python -m sphcast.stability --size ci``. Such a run fails its test
+if it misses anything else; if it misses only what KNOWN says, it is an xfail. A run that is
+not in KNOWN must pass every criterion. Once a setup is fixed, its XPASS in the summary says
+that its KNOWN entry can go.
+The checks themselves are tested on synthetic rows (each criterion can fail), and on a real
+run that blows up (stock sph/taitwater with alpha = 0).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+_SRC = ROOT / "scripts" / "sphcast" / "stability.py"
+if _SRC.exists():   # the source tree's module, not the copy an older install left behind
+    _spec = importlib.util.spec_from_file_location("sphcast.stability", _SRC)
+    stability = importlib.util.module_from_spec(_spec)
+    sys.modules["sphcast.stability"] = stability
+    _spec.loader.exec_module(stability)
+else:
+    from sphcast import stability
+
+# (case, setup word) -> the criteria it misses at --size ci. Setup words: adami, paper,
+# stationary (sphcast with stock sph/stationary walls), stock, buffer (adami with the inlet's
+# inflow buffer).
+# Measured 2026-12-15 with the plugin of commit 54dec4e (a/dx = 10 dam breaks, dx = 2 mm
+# jets); criteria within a few per cent of their threshold are listed too (inlet stationary
+# 2.6 %), and the dam breaks' Adami wall may lose a particle (it did with a tank 6 a high).
+# Since walls push and never pull (e582f5f), the Adami wall loses particles in both inlet
+# cases at this size (the jet ends with a failed lammps_create_atoms); before, it did not.
+_DAM = {("adami", frozenset({"lost", "inside", "rho"})), ("paper", frozenset({"rho"})),
+        ("stationary", frozenset({"rho"})), ("stock", frozenset({"rho"}))}
+KNOWN: dict[tuple[str, str], set[str]] = {
+    **{(case, w): set(k) for case in ("dambreak_T8", "mpi") for w, k in _DAM},
+    ("jet", "adami"): {"run", "lost", "inside", "rho", "energy"},
+    ("jet", "paper"): {"rho", "energy"},
+    ("jet", "stationary"): {"rho", "progress"},
+    ("jet", "stock"): {"rho", "progress"},
+    ("baffle", "adami"): {"inside", "rho"},
+    ("baffle", "paper"): {"inside", "rho"},
+    ("baffle", "stationary"): {"rho"},
+    ("baffle", "stock"): {"rho"},
+    ("inviscid", "adami"): {"lost", "inside", "rho"},
+    ("inviscid", "paper"): {"rho"},
+    ("inviscid", "stationary"): {"rho"},
+    ("inviscid", "stock"): {"lost", "inside", "rho", "energy"},
+    ("inlet", "adami"): {"lost", "inside", "rho", "energy", "progress"},
+    ("inlet", "paper"): {"rho", "energy"},
+    ("inlet", "stationary"): {"rho", "progress"},
+    ("inlet", "stock"): {"rho", "progress"},
+    ("jet", "buffer"): {"rho"},
+    ("inlet", "buffer"): {"rho"},
+}
+
+RUNS = [(c.name, s.label) for c in stability.CASES for s in c.setups]
+
+
+def _word(label: str) -> str:
+    if "buffer" in label:
+        return "buffer"
+    for w in ("Adami", "paper", "stationary wall", "stock"):
+        if w in label and not (w == "stock" and "stationary wall" in label):
+            return {"Adami": "adami", "stationary wall": "stationary"}.get(w, w)
+    raise ValueError(label)
+
+
+def _ids(run):
+    return f"{run[0]}-{_word(run[1])}"
+
+
+@pytest.mark.parametrize("run", RUNS, ids=[_ids(r) for r in RUNS])
+def test_case(run, tmp_path):
+    name, label = run
+    case = stability.case_by_name(name)
+    setup = next(s for s in case.setups if s.label == label)
+    r = stability.run_one(case, setup, "ci", tmp_path, timeout=300)
+    assert r["rows"] > 1, f"no diagnostics: {r['message']}"
+    if case.np > 1:
+        assert r["grid"] == "2x1x1", f"ran on the {r['grid']} grid"
+    known = KNOWN.get((name, _word(label)), set())
+    missed = set(r["fail_kinds"])
+    unexpected = missed - known
+    assert not unexpected, (f"{name}, {label}: {'; '.join(r['fails'])} "
+                            f"(expected at most {sorted(known) or 'nothing'}): {r['message']}")
+    if missed:
+        pytest.xfail(f"known at this resolution: {'; '.join(r['fails'])}")
+
+
+# --- the checks on synthetic diagnostics ------------------------------------------------
+
+def _rows(n=50, **over):
+    """Rows of a quiet run: 100 fluid particles of 0.01 kg settling by 1 mm, dt constant."""
+    c = {k: i for i, k in enumerate(stability.COLUMNS)}
+    r = np.zeros((n, len(stability.COLUMNS)))
+    r[:, c["step"]] = np.arange(n) * 10
+    r[:, c["time"]] = np.arange(n) * 1e-3
+    r[:, c["dt"]] = 1e-4
+    r[:, c["atoms"]] = 150
+    r[:, c["nfluid"]] = 100
+    r[:, c["drho_max"]] = 0.01
+    r[:, c["drho_sum"]] = 0.5
+    r[:, c["sum_my"]] = 1.0 * 0.05 - np.linspace(0, 1e-3, n) * 1.0    # M = 1 kg, y drops 1 mm
+    r[:, c["ke"]] = 0.5 * 9.81 * np.linspace(0, 1e-3, n) * 1.0       # half the drop as KE
+    r[:, c["mass"]] = 1.0
+    r[:, c["vmax"]] = 0.1
+    r[:, c["progress"]] = np.linspace(0, 1, n)
+    for k, (i, v) in over.items():
+        r[i:, c[k]] = v
+    return r
+
+
+def _judge(rows, **kw):
+    args = dict(g=9.81, lref=0.1, adaptive=True, progress_min=0.9)
+    args.update(kw)
+    return stability.judge(rows, **args)
+
+
+def test_judge_quiet_run_survives():
+    v = _judge(_rows())
+    assert v["survived"], v["fails"]
+    assert v["lost"] == 0 and v["inside"] == 0 and v["finite"]
+    assert v["drho_max"] == pytest.approx(0.01)
+    assert v["energy_gain"] <= 0
+    assert v["dt_min_ratio"] == 1.0
+
+
+@pytest.mark.parametrize("over,kind", [
+    (dict(ke=(30, math.nan)), "nan"),
+    (dict(drho_sum=(49, math.inf)), "nan"),
+    (dict(nfluid=(20, 99)), "lost"),
+    (dict(inside=(40, 1)), "inside"),
+    (dict(drho_max=(10, 0.031)), "rho"),
+    (dict(ke=(25, 0.02 * 9.81 * 0.1)), "energy"),      # 2 % of M g L from nowhere
+    (dict(dt=(5, 0.9e-5)), "dt"),
+    (dict(progress=(0, 0.5)), "progress"),
+], ids=["nan", "inf", "lost", "inside", "rho", "energy", "dt", "progress"])
+def test_judge_flags_each_criterion(over, kind):
+    v = _judge(_rows(**over))
+    assert not v["survived"]
+    assert v["fail_kinds"] == [kind], v["fails"]
+
+
+def test_judge_inlet_particles_and_energy_are_not_lost_or_gained():
+    """Particles and energy an inlet brings in count as neither lost atoms nor energy gain."""
+    c = {k: i for i, k in enumerate(stability.COLUMNS)}
+    r = _rows()
+    n = np.arange(len(r)) * 2
+    r[:, c["nin"]] = n
+    r[:, c["nfluid"]] = 100 + n
+    r[:, c["ein"]] = n * 0.5
+    r[:, c["ke"]] += n * 0.5
+    assert _judge(r)["survived"]
+    r[-1, c["nfluid"]] -= 1
+    assert _judge(r)["fail_kinds"] == ["lost"]
+
+
+def test_judge_fixed_step_and_failed_run():
+    r = _rows(dt=(5, 0.5e-5))
+    assert _judge(r, adaptive=False)["survived"]         # stock: a fixed step is no failure
+    v = _judge(r[:3], adaptive=False, finished=False)
+    assert v["fail_kinds"][0] == "run"
+    assert stability.judge(np.zeros((0, len(stability.COLUMNS))), g=1, lref=1,
+                           adaptive=True)["fail_kinds"] == ["run"]
+
+
+# --- a real run that blows up is flagged ------------------------------------------------
+
+def test_blow_up_is_caught(tmp_path):
+    """Stock sph/taitwater without artificial viscosity (alpha = 0) at a/dx = 10: the
+    column shatters on the far wall; the suite must see particles lost and the energy."""
+    case = stability.case_by_name("inviscid")
+    setup = next(s for s in case.setups if "stock" in s.label and not s.adaptive)
+    assert setup.vars.get("alpha") == 0.0
+    r = stability.run_one(case, setup, "ci", tmp_path, timeout=300)
+    assert not r["survived"]
+    assert {"lost", "rho"} <= set(r["fail_kinds"]), r["fails"]
