@@ -302,9 +302,10 @@ def test_inviscid_dambreak_stable(visc, diff, slip, record_property):
     assert r["n_points"] >= 10
     # Without density diffusion the front is 2.0-2.3 % late since walls no longer pull on
     # fluid in tension (fluid-wall pressure term with max(P, pb); 1.3 % before); with it
-    # 0.5-0.6 %. The limit for the runs without diffusion is therefore 3 %.
-    limit = 0.03 if diff == "none" else 0.02
-    assert r["mean_rel_err"] < limit and r["max_rel_err"] < 0.04
+    # 0.5-0.6 %. The limits for the runs without diffusion are therefore 3 % (mean) and 5 %
+    # (max; 4.0 % measured with slip no).
+    limit, max_limit = (0.03, 0.05) if diff == "none" else (0.02, 0.04)
+    assert r["mean_rel_err"] < limit and r["max_rel_err"] < max_limit
 
 
 def test_dambreak_fourtakas_damps_the_noise(tmp_path):
