@@ -446,7 +446,6 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
         arr = None
     if arr is not None and len(arr):
         y = arr[:, 3]
-        ymin_cav = min(b.lo[1] for b in boxes) * 1e-3
         front = (y < 0.0) & (y > -dx)          # the first layer in front of the plate
         sel = arr[front]
         fig, ax = plt.subplots(figsize=(8, 3.8), constrained_layout=True)
@@ -468,7 +467,6 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
             s["last_to_fill"] = {"x": float(sel[k, 2]), "z": float(sel[k, 4]),
                                  "time": float(sel[k, 5])}
         s["front_wall_never_reached"] = int((~got).sum())
-        del ymin_cav
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(s, indent=1))
     os.replace(tmp, out / "summary.json")
