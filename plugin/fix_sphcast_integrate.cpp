@@ -14,6 +14,7 @@
 #include "fix_sphcast_integrate.h"
 
 #include "sphcast_group.h"
+#include "sphcast_kernels.h"
 #include "sphcast_parse.h"
 
 #include "atom.h"
@@ -23,11 +24,14 @@
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
 #include "output.h"
 #include "pair.h"
 #include "update.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -46,7 +50,8 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
-    shift_surface(0.0), pair(nullptr), vec_step(-1)
+    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(0.99),
+    kernel_kind(0), nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
   vector_flag = 1;
@@ -54,6 +59,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   global_freq = 1;
   extvector = 0;
   comm_forward = 4;
+  comm_reverse = 5;
   restart_global = 1;
   restart_peratom = 1;
 
@@ -61,7 +67,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "dt/cfl" && key != "dt/force" && key != "dt/visc" && key != "dt/max" &&
-        key != "dt/min" && key != "shift")
+        key != "dt/min" && key != "shift" && key != "reinit" && key != "reinit/centroid")
       error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
@@ -84,6 +90,15 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
       shift_on = 1;
       shift_A = x;
       if (!(x > 0.0)) error->all(FLERR, "Fix sphcast/integrate: shift {} must be > 0", val);
+    } else if (key == "reinit") {
+      reinit_on = 1;
+      reinit_theta = x;
+      if (!(x > 0.0 && x <= 1.0))
+        error->all(FLERR, "Fix sphcast/integrate: reinit {} must be in (0,1]", val);
+    } else if (key == "reinit/centroid") {
+      reinit_eps = x;
+      if (!(x > 0.0 && x < 1.0))
+        error->all(FLERR, "Fix sphcast/integrate: reinit/centroid {} must be in (0,1)", val);
     } else if (key == "dt/max") {
       dt_max = x;
       if (!(x > 0.0)) error->all(FLERR, "Fix sphcast/integrate: dt/max {} must be > 0", val);
@@ -97,6 +112,9 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   }
   if (dt_min >= dt_max)
     error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be below dt/max {}", dt_min, dt_max);
+  for (int k = 3; k < narg; k += 2)
+    if (strcmp(arg[k], "reinit/centroid") == 0 && !reinit_on)
+      error->all(FLERR, "Fix sphcast/integrate: reinit/centroid needs reinit");
   if (!adaptive) {
     for (int k = 3; k < narg; k += 2)
       if (strcmp(arg[k], "dt/min") == 0 || strcmp(arg[k], "dt/max") == 0 ||
@@ -126,6 +144,7 @@ FixSPHCastIntegrate::~FixSPHCastIntegrate()
   }
   memory->destroy(rho_half);
   memory->destroy(rho_star);
+  memory->destroy(rsum);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -157,6 +176,11 @@ void FixSPHCastIntegrate::init()
   if (!rho0 || !c0 || !mu || !hp)
     error->all(FLERR, "Fix sphcast/integrate: pair sphcast does not provide rho0, c0, mu, h");
   h = *hp;
+  if (reinit_on) {
+    auto *kk = (int *) pair->extract("kernel", dim);
+    if (!kk) error->all(FLERR, "Fix sphcast/integrate: pair sphcast does not provide its kernel");
+    kernel_kind = *kk;
+  }
 
   if (shift_on) {
     // particle spacing from the particle volume m / rho0, averaged over the group
@@ -271,7 +295,122 @@ void FixSPHCastIntegrate::final_integrate()
     rho[i] = rho_half[i] + dtf * drho[i];
   }
   have_state = 1;
+  if (reinit_on) reinit_density();
   if (shift_on) shift_positions();
+}
+
+/* ----------------------------------------------------------------------
+   Interior density re-initialisation (opt-in keyword reinit THETA):
+     S_i = m_i W(0) + sum_j m_j W_ij       (fluid and wall neighbours within 2h)
+     c_i = | sum_j W_ij (x_j - x_i) | / ( h sum_j W_ij )
+     rho_i <- rho_i + THETA (S_i - rho_i)   where c_i < reinit/centroid (default 0.15)
+   The continuity form sum_j m_j v_ij . grad W_ij is the time derivative of S_i, so
+   rho_i - S_i never changes along a particle's path: a particle made at rho0 with part of
+   its kernel empty (an inlet layer, the free surface of the initial fluid, a stretched
+   stream) keeps that excess and, once surrounded, holds its neighbours at more than the
+   lattice spacing (a foam). Where the kernel is complete (c_i small: the neighbours are
+   spread evenly round the particle) the kernel sum is the particle's density, and the
+   excess is relaxed away at the rate THETA per step. Free-surface particles (c_i large) are
+   left alone, so the surface is not put under tension.
+------------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::reinit_density()
+{
+  if (atom->nmax > nmax_sum) {
+    nmax_sum = atom->nmax;
+    memory->destroy(rsum);
+    memory->create(rsum, nmax_sum, 5, "sphcast/integrate:rsum");
+  }
+  const int nall = atom->nlocal + atom->nghost;
+  for (int i = 0; i < nall; i++)
+    for (int k = 0; k < 5; k++) rsum[i][k] = 0.0;
+  const int dim = domain->dimension;
+  if (dim == 3) {
+    if (kernel_kind == 1) reinit_sums<sphcast::WendlandC2<3>>();
+    else reinit_sums<sphcast::CubicSpline<3>>();
+  } else {
+    if (kernel_kind == 1) reinit_sums<sphcast::WendlandC2<2>>();
+    else reinit_sums<sphcast::CubicSpline<2>>();
+  }
+  if (force->newton_pair) comm->reverse_comm(this);
+
+  double *rho = atom->rho;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  double w0;
+  if (dim == 3) {
+    sphcast::CubicSpline<3> c;
+    sphcast::WendlandC2<3> w;
+    c.set_h(h);
+    w.set_h(h);
+    w0 = kernel_kind == 1 ? w.w(0.0) : c.w(0.0);
+  } else {
+    sphcast::CubicSpline<2> c;
+    sphcast::WendlandC2<2> w;
+    c.set_h(h);
+    w.set_h(h);
+    w0 = kernel_kind == 1 ? w.w(0.0) : c.w(0.0);
+  }
+  const double ih = 1.0 / h;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double *s = rsum[i];
+    if (!(s[1] > 0.0)) continue;
+    const double c = std::sqrt(s[2] * s[2] + s[3] * s[3] + s[4] * s[4]) * ih / s[1];
+    if (c >= reinit_eps) continue;
+    const double S = (rmass ? rmass[i] : mass[type[i]]) * w0 + s[0];
+    const double target = std::max(S, reinit_floor * rho0[type[i]]);
+    if (target < rho[i] || S > rho[i]) rho[i] += reinit_theta * (target - rho[i]);
+  }
+}
+
+template <class Kernel> void FixSPHCastIntegrate::reinit_sums()
+{
+  NeighList *list = pair->list;
+  if (!list) return;
+  Kernel W;
+  W.set_h(h);
+  const double cut2 = 4.0 * h * h;
+  double **x = atom->x;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    const int jnum = list->numneigh[i];
+    const int in_i = mask[i] & groupbit;
+    const double mi = rmass ? rmass[i] : mass[type[i]];
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double d0 = x[j][0] - x[i][0], d1 = x[j][1] - x[i][1], d2 = x[j][2] - x[i][2];
+      const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+      if (r2 >= cut2) continue;
+      const double w = W.w(std::sqrt(r2));
+      if (in_i) {
+        double *s = rsum[i];
+        s[0] += (rmass ? rmass[j] : mass[type[j]]) * w;
+        s[1] += w;
+        s[2] += w * d0;
+        s[3] += w * d1;
+        s[4] += w * d2;
+      }
+      if ((mask[j] & groupbit) && (newton || j < nlocal)) {
+        double *s = rsum[j];
+        s[0] += mi * w;
+        s[1] += w;
+        s[2] -= w * d0;
+        s[3] -= w * d1;
+        s[4] -= w * d2;
+      }
+    }
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -534,7 +673,22 @@ void FixSPHCastIntegrate::unpack_forward_comm(int n, int first, double *buf)
   }
 }
 
+int FixSPHCastIntegrate::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < 5; k++) buf[m++] = rsum[i][k];
+  return m;
+}
+
+void FixSPHCastIntegrate::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < 5; k++) rsum[list[i]][k] += buf[m++];
+}
+
 double FixSPHCastIntegrate::memory_usage()
 {
-  return 2.0 * atom->nmax * sizeof(double);
+  return 2.0 * atom->nmax * sizeof(double) + 5.0 * nmax_sum * sizeof(double);
 }

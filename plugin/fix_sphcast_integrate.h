@@ -31,6 +31,8 @@ class FixSPHCastIntegrate : public Fix {
   int unpack_exchange(int, double *) override;
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
   void *extract(const char *, int &) override;
 
@@ -59,6 +61,15 @@ class FixSPHCastIntegrate : public Fix {
   double shift_A, shift_dx, shift_surface;
   class Pair *pair;
   void shift_positions();
+
+  // interior density re-initialisation (opt-in): rho relaxed towards the kernel sum
+  int reinit_on;
+  double reinit_theta, reinit_eps, reinit_floor;
+  int kernel_kind;
+  int nmax_sum;
+  double **rsum;    // per owned + ghost atom: kernel sum, W sum, first moment (3)
+  void reinit_density();
+  template <class Kernel> void reinit_sums();
 
   bigint vec_step;
   double vec[3];

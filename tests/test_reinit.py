@@ -1,0 +1,168 @@
+"""fix sphcast/integrate reinit: the interior density relaxed towards the kernel sum.
+
+The continuity form keeps rho - sum_j m_j W_ij fixed along each path, so a block made at
+rho0 but 10 % wider than the lattice spacing (a "foam", what inlet layers and stretched
+streams leave behind in the plate) stays 10 % too wide for ever. With reinit it contracts to
+the lattice spacing. Checked: the formula itself on a disordered periodic block (every
+particle interior), the centroid test that leaves free-surface particles alone, the foam's
+contraction, 1 vs 2 ranks, and each error message."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from conftest import DECKS, expect_error, gather, lmp, run_lmp_cli, read_dump_sorted
+
+DECK = DECKS / "in.random_block"
+DX, N = 1.0e-3, 12
+H = 1.3 * DX
+RHO0 = 1000.0
+
+
+def wendland2d(r, h):
+    q = r / h
+    return 7.0 / (4.0 * np.pi * h * h) * np.where(q < 2.0, (1.0 - 0.5 * q) ** 4 * (2.0 * q + 1.0),
+                                                  0.0)
+
+
+def kernel_sums(x, box):
+    """S_i = m W(0) + sum_j m W_ij and the centroid c_i = |sum_j W_ij x_ij| / (h sum_j W_ij)
+    on the periodic 2D block (minimum image)."""
+    m = RHO0 * DX * DX
+    t = cKDTree(np.mod(x[:, :2], box), boxsize=box)
+    pairs = t.query_pairs(2.0 * H, output_type="ndarray")
+    d = x[pairs[:, 1], :2] - x[pairs[:, 0], :2]
+    d -= box * np.round(d / box)
+    w = wendland2d(np.linalg.norm(d, axis=1), H)
+    n = len(x)
+    S = np.full(n, m * wendland2d(0.0, H))
+    ws = np.zeros(n)
+    mom = np.zeros((n, 2))
+    for a, b, sgn in ((0, 1, 1.0), (1, 0, -1.0)):
+        np.add.at(S, pairs[:, a], m * w)
+        np.add.at(ws, pairs[:, a], w)
+        np.add.at(mom, pairs[:, a], sgn * w[:, None] * d)
+    return S, np.linalg.norm(mom, axis=1) / (H * ws)
+
+
+def one_step(extra: str = ""):
+    l = lmp(dict(dim=2, n=N))
+    l.file(str(DECK))
+    l.command("unfix int")
+    l.command(f"fix int all sphcast/integrate {extra}")
+    l.command("run 1")
+    x, rho = gather(l, "x", 3), gather(l, "rho", 1)
+    l.close()
+    return x, rho
+
+
+def expected(rho, S, theta, floor=0.99):
+    target = np.maximum(S, floor * RHO0)
+    move = (target < rho) | (S > rho)
+    return np.where(move, rho + theta * (target - rho), rho)
+
+
+def test_reinit_is_the_documented_relaxation():
+    """rho_i <- rho_i + THETA (max(S_i, 0.99 rho0) - rho_i), S_i the kernel sum, to 1e-12."""
+    x0, rho0 = one_step()
+    x1, rho1 = one_step("reinit 0.5 reinit/centroid 0.99")
+    assert np.abs(x1 - x0).max() == 0.0    # applied after the step: positions untouched
+    S, c = kernel_sums(x1, N * DX)
+    assert c.max() < 0.99
+    assert np.abs(S / RHO0 - 1.0).max() > 0.02    # the disordered block: S far from rho
+    want = expected(rho0, S, 0.5)
+    assert np.abs(rho1 - want).max() <= 1e-12 * RHO0
+    assert np.abs(rho1 - rho0).max() > 1e-3 * RHO0
+
+
+def test_centroid_threshold_leaves_lopsided_particles_alone():
+    x0, rho0 = one_step()
+    x1, rho1 = one_step("reinit 1 reinit/centroid 0.06")
+    S, c = kernel_sums(x1, N * DX)
+    clear = np.abs(c - 0.06) > 1e-6
+    inner, outer = clear & (c < 0.06), clear & (c >= 0.06)
+    assert inner.sum() > 20 and outer.sum() > 20
+    assert np.array_equal(rho1[outer], rho0[outer])
+    assert np.abs(rho1[inner] - expected(rho0, S, 1.0)[inner]).max() <= 1e-12 * RHO0
+
+
+FOAM = """units si
+dimension 2
+atom_style sph
+boundary f f p
+atom_modify map array
+processors ${{procs}}
+region box block -0.02 0.04 -0.02 0.04 -0.0005 0.0005
+create_box 1 box
+lattice sq {a} origin 0.5 0.5 0.0
+region blk block 0 {L} 0 {L} -0.0005 0.0005 units box
+create_atoms 1 region blk
+mass 1 {m}
+reset_atoms id sort yes
+set group all sph/rho 1000
+pair_style sphcast kernel cubic viscosity laminar
+pair_coeff 1 1 1000 10 0.05 {h}
+neighbor {skin} bin
+neigh_modify every 1 delay 0 check yes
+fix int all sphcast/integrate dt/cfl 0.25 ${{rein}}
+fix 2d all enforce2d
+timestep {dt}
+compute prho all property/atom rho
+run ${{steps}}
+write_dump all custom ${{out}} id x y z c_prho modify sort id format float %.17g
+"""
+
+
+def foam_deck(tmp_path, n=16, a=1.1):
+    deck = tmp_path / "in.foam"
+    deck.write_text(FOAM.format(a=a * DX, L=n * a * DX, m=RHO0 * DX * DX, h=H, skin=0.3 * DX,
+                                dt=0.1 * H / 10.0))
+    return deck
+
+
+def inner_spacing(d):
+    x = np.column_stack([d["x"], d["y"]])
+    r = np.linalg.norm(x - x.mean(0), axis=1)
+    inner = r < np.median(r)
+    dist, _ = cKDTree(x).query(x, k=5)
+    return dist[inner, 1:].mean() / DX, d["c_prho"][inner].mean()
+
+
+@pytest.mark.parametrize("rein, lo, hi", [("none", 1.09, 1.11), ("reinit 0.02", 0.97, 1.02)])
+def test_foam_block_contracts_to_the_lattice_spacing(tmp_path, rein, lo, hi):
+    """A free 16 x 16 block at 1.1 dx and rho0: plain continuity keeps it at 1.1 dx (its
+    kernel sum is 0.83 rho0 and nothing ties rho to it); with reinit 0.02 it contracts to
+    the lattice spacing, 0.97-1.02 dx between nearest neighbours, at rho0 within 1 %."""
+    deck = foam_deck(tmp_path)
+    out = tmp_path / "foam.dump"
+    run_lmp_cli(deck, dict(procs="1 1 1", rein="dt/min 0" if rein == "none" else rein, steps=1500,
+                           out=out), cwd=tmp_path)
+    s, r = inner_spacing(read_dump_sorted(out))
+    assert lo <= s <= hi, f"{rein}: inner nearest-neighbour spacing {s:.3f} dx"
+    assert abs(r / RHO0 - 1.0) < 0.01
+
+
+def test_two_ranks_match_one(tmp_path):
+    deck = foam_deck(tmp_path)
+    res = []
+    for np_ in (1, 2):
+        out = tmp_path / f"foam{np_}.dump"
+        run_lmp_cli(deck, dict(procs=f"{np_} 1 1", rein="reinit 0.05", steps=200, out=out),
+                    nprocs=np_, cwd=tmp_path)
+        res.append(read_dump_sorted(out))
+    a, b = res
+    assert np.abs(a["x"] - b["x"]).max() <= 1e-9 * 16 * DX
+    assert np.abs(a["c_prho"] - b["c_prho"]).max() <= 1e-9 * RHO0
+
+
+@pytest.mark.parametrize("args, word", [
+    ("reinit 0", "reinit 0"), ("reinit 1.5", "reinit 1.5"), ("reinit abc", "abc"),
+    ("reinit/centroid 0.1", "reinit/centroid needs reinit"),
+    ("reinit 0.1 reinit/centroid 1", "reinit/centroid 1"),
+    ("reinit", "reinit needs a value"),
+])
+def test_reinit_errors(args, word):
+    cmds = [f"include {DECK}", "unfix int", f"fix int all sphcast/integrate {args}"]
+    expect_error(cmds, ["sphcast/integrate", word], dict(dim=2, n=6))
