@@ -292,6 +292,36 @@ def plate_fraction(x: np.ndarray, dx: float, lo, hi) -> float:
     return float(inside.sum() * dx**3 / np.prod(np.asarray(hi) - np.asarray(lo)))
 
 
+def cavity_sites(dx: float, **dims) -> np.ndarray:
+    """The lattice sites of the plate mould's cavity (cell centres (i + 1/2) dx inside one of
+    its boxes), metres: the places a fully packed fill puts one particle each."""
+    from .plate import parts
+
+    pts = []
+    for b in parts(**dims):
+        lo, hi = np.asarray(b.lo) * 1e-3, np.asarray(b.hi) * 1e-3
+        axes = [np.arange(np.floor(l / dx), np.ceil(h / dx)) * dx + 0.5 * dx
+                for l, h in zip(lo, hi)]
+        g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+        pts.append(g[np.all((g > lo) & (g < hi), axis=1)])
+    g = np.concatenate(pts)
+    key = np.round(g / dx * 2).astype(np.int64)
+    _, keep = np.unique(key, axis=0, return_index=True)
+    return g[np.sort(keep)]
+
+
+def occupied_fraction(x: np.ndarray, sites: np.ndarray, dx: float, radius: float = 0.75):
+    """Fraction of the sites with a metal particle within radius x dx: the volume the metal
+    takes up, which a particle count (or the mass) cannot see. A foam (metal held at more
+    than the lattice spacing) occupies every site with fewer particles than sites."""
+    from scipy.spatial import cKDTree
+
+    if len(x) == 0:
+        return 0.0
+    d, _ = cKDTree(x).query(sites, k=1, distance_upper_bound=radius * dx)
+    return float(np.isfinite(d).mean())
+
+
 def surface_profile(x: np.ndarray, dx: float, lo, hi, nbins: int = 10):
     """Free-surface height of the metal in the plate per x bin: the equivalent height of
     the metal in the bin's column, z_lo + count dx^3 / (bin width x thickness). Returns bin
@@ -350,12 +380,21 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
                          "x": xc.tolist(), "height": hgt.tolist(),
                          "middle_minus_sides": middle_minus_sides(hgt)})
     reached = np.flatnonzero(f >= 0.99)
+    sites = cavity_sites(dx)
+    occ = np.array([occupied_fraction(fr["x"], sites, dx) for fr in frames])
+    full = np.flatnonzero(occ >= 0.99)
     s = {
         "dx": dx,
         "cavity_volume": volume,
         "flow_rate": q,
         "ideal_fill_time": volume / q if q else None,
         "fill_time_99": float(t[reached[0]]) if len(reached) else None,
+        # the cavity's lattice sites with metal within 0.75 dx: the volume taken up
+        "cavity_sites": int(len(sites)),
+        "occupied_final": float(occ[-1]) if len(occ) else 0.0,
+        "fill_time_occupied_99": float(times[full[0]]) if len(full) else None,
+        "particles_per_site_final": float(len(frames[-1]["x"]) / len(sites)) if frames else 0.0,
+        "occupied_curve": {"time": [float(a) for a in times], "occupied": occ.tolist()},
         "final_time": float(t[-1]),
         "final_fill": float(f[-1]),
         "mass_inside": float(fill[-1, 2]),
@@ -432,6 +471,10 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
         tt = np.linspace(0, fill[-1, 0], 50)
         ax.plot(tt, np.minimum(q * tt / volume, 1.0), "k--", lw=0.8, label="Q t / V")
     ax.plot(times, pf, ".", ms=3, label="plate fraction (dumps)")
+    occ = s.get("occupied_curve")
+    if occ:
+        ax.plot(occ["time"], occ["occupied"], "-", lw=0.8,
+                label="cavity sites occupied (metal within 0.75 dx)")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("fraction filled")
     ax.legend()
