@@ -1,0 +1,328 @@
+/* ----------------------------------------------------------------------
+   sphcast: fix sphcast/surface
+
+   Surface tension of a liquid's free surface by the continuum surface force (CSF) of
+   Brackbill, Kothe & Zemach (1992, J. Comput. Phys. 100:335) in the SPH form of Morris
+   (2000, Int. J. Numer. Meth. Fluids 33:333): f = sigma kappa n delta_s. With only the
+   liquid's particles present (a free surface), in three passes over a full neighbour list
+   of the fix group (docs/fix_sphcast_surface.md):
+     1. colour gradient   g_i = sum_j V_j grad_i W_ij            (V_j = m_j / rho_j; it points
+        into the liquid); surface weight omega_i = ramp(|g_i| h; 0.1, 0.3);
+     2. curvature of each surface particle (omega_i > 0), n_i = -g_i/|g_i| (outward):
+          kappa_i = (d-1) sum_j w_j (n_j - n_i) . grad_i W_ij / T_i,
+          T_i = - sum_j w_j F_ij (r_ij^2 - (x_ij . n_i)^2),   w_j = omega_j V_j,
+        the divergence of n normalised by the tangential moment of the same (truncated)
+        neighbour set, so that it is exact for a circle or a sphere (a variant of the
+        reproducing divergence of Adami, Hu & Adams 2010, J. Comput. Phys. 229:5011);
+     3. the curvature near the surface, kbar_i = sum_j omega_j kappa_j W_ij / sum_j omega_j W_ij,
+        and the force F_i = 2 sigma_i kbar_i V_i g_i.
+   The force of step 3 is exactly what pair sphcast's pressure term -m_j (P_i + P_j)/(rho_i
+   rho_j) grad W gives a uniform pressure P = -sigma kbar near a free surface, so the drop
+   is in balance when its pressure is sigma kappa (Laplace), whatever the truncated support.
+   Ghost values by forward communication between the passes. No state between steps.
+------------------------------------------------------------------------- */
+
+#include "fix_sphcast_surface.h"
+
+#include "pair_sphcast.h"
+#include "sphcast_group.h"
+#include "sphcast_kernels.h"
+#include "sphcast_parse.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+
+#include <cmath>
+#include <algorithm>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using namespace sphcast;
+
+enum { COMM_GRADC = 0, COMM_KAPPA = 1 };
+
+/* ----------------------------------------------------------------------
+   fix ID group sphcast/surface sigma TYPES S [sigma TYPES S ...]
+------------------------------------------------------------------------- */
+
+FixSPHCastSurface::FixSPHCastSurface(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), sigma(nullptr), pair(nullptr), list(nullptr), dx(0.0), nmax(0), gradc(nullptr),
+    omega(nullptr), kappa(nullptr), wkap(nullptr), out(nullptr), comm_mode(COMM_GRADC)
+{
+  const std::string cmd = "Fix sphcast/surface";
+  if (narg < 6) utils::missing_cmd_args(FLERR, "fix sphcast/surface", error);
+  if (!atom->rho_flag || !atom->vest_flag)
+    error->all(FLERR, "Fix sphcast/surface requires atom_style sph (rho, drho, vest)");
+
+  const int n = atom->ntypes;
+  memory->create(sigma, n + 1, "sphcast/surface:sigma");
+  for (int t = 0; t <= n; t++) sigma[t] = 0.0;
+  int iarg = 3;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (key != "sigma") error->all(FLERR, "{}: unknown keyword {}", cmd, key);
+    if (iarg + 2 >= narg)
+      error->all(FLERR, "{}: sigma needs a type (or range) and a value", cmd);
+    int lo, hi;
+    parse_types(error, cmd, arg[iarg + 1], n, lo, hi);
+    const double s = parse_number(error, cmd, "sigma", arg[iarg + 2]);
+    if (!(s >= 0.0)) error->all(FLERR, "{}: sigma {} must be >= 0", cmd, arg[iarg + 2]);
+    for (int t = lo; t <= hi; t++) sigma[t] = s;
+    iarg += 3;
+  }
+
+  comm_forward = 3;
+  peratom_flag = 1;    // f_ID[1] curvature used, [2] surface weight, [3-5] outward normal
+  size_peratom_cols = 5;
+  peratom_freq = 1;
+  grow();
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixSPHCastSurface::~FixSPHCastSurface()
+{
+  memory->destroy(sigma);
+  memory->destroy(gradc);
+  memory->destroy(omega);
+  memory->destroy(kappa);
+  memory->destroy(wkap);
+  memory->destroy(out);
+}
+
+int FixSPHCastSurface::setmask()
+{
+  return POST_FORCE;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastSurface::init()
+{
+  pair = dynamic_cast<PairSPHCast *>(force->pair_match("^sphcast", 0));
+  if (!pair) error->all(FLERR, "Fix sphcast/surface requires pair_style sphcast");
+  // particle spacing from the particle volume m / rho0, averaged over the group
+  dx = mean_spacing(atom, groupbit, pair->rho0, domain->dimension, world, pair->h_global / 1.5);
+  neighbor->add_request(this, NeighConst::REQ_FULL);
+}
+
+void FixSPHCastSurface::init_list(int, NeighList *ptr)
+{
+  list = ptr;
+}
+
+void FixSPHCastSurface::setup(int vflag)
+{
+  post_force(vflag);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastSurface::grow()
+{
+  if (atom->nmax <= nmax && gradc) return;
+  nmax = atom->nmax > 0 ? atom->nmax : 1;
+  memory->destroy(gradc);
+  memory->destroy(omega);
+  memory->destroy(kappa);
+  memory->destroy(wkap);
+  memory->destroy(out);
+  memory->create(gradc, nmax, 3, "sphcast/surface:gradc");
+  memory->create(omega, nmax, "sphcast/surface:omega");
+  memory->create(kappa, nmax, "sphcast/surface:kappa");
+  memory->create(wkap, nmax, "sphcast/surface:wkap");
+  memory->create(out, nmax, 5, "sphcast/surface:out");
+  for (int i = 0; i < nmax; i++)
+    for (int k = 0; k < 5; k++) out[i][k] = 0.0;
+  array_atom = out;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixSPHCastSurface::post_force(int)
+{
+  grow();
+  int dim;
+  const int kernel = *(int *) pair->extract("kernel", dim);
+  if (domain->dimension == 3) {
+    if (kernel == 1) compute_force<WendlandC2<3>, 3>();
+    else compute_force<CubicSpline<3>, 3>();
+  } else {
+    if (kernel == 1) compute_force<WendlandC2<2>, 2>();
+    else compute_force<CubicSpline<2>, 2>();
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
+{
+  double **x = atom->x;
+  double **f = atom->f;
+  const double *rho = atom->rho;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const double *rmass = atom->rmass;
+  const double *mass = atom->mass;
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  const double h = pair->h_global;
+  Kernel W;
+  W.set_h(h);
+  const double cut2 = 4.0 * h * h;
+  auto vol = [&](int j) { return (rmass ? rmass[j] : mass[type[j]]) / rho[j]; };
+  auto weight = [&](const double *g) {
+    const double s = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * h;
+    const double w = (s - SURF_LO) / (SURF_HI - SURF_LO);
+    return w <= 0.0 ? 0.0 : (w >= 1.0 ? 1.0 : w);
+  };
+  // outward unit normal of a particle with grad c != 0
+  auto normal = [&](int i, double *n) {
+    const double *g = gradc[i];
+    const double gg = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    const double s = gg > 0.0 ? -1.0 / gg : 0.0;
+    for (int k = 0; k < 3; k++) n[k] = s * g[k];
+  };
+
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+
+  // pass 1: colour gradient of the owned particles, then to the ghosts
+  for (int i = 0; i < nall; i++) gradc[i][0] = gradc[i][1] = gradc[i][2] = 0.0;
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    if (!(mask[i] & groupbit)) continue;
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    double g[3] = {0.0, 0.0, 0.0};
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(mask[j] & groupbit)) continue;
+      const double d[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (rsq >= cut2 || rsq == 0.0) continue;
+      const double vf = vol(j) * W.F(std::sqrt(rsq));
+      for (int k = 0; k < 3; k++) g[k] += vf * d[k];
+    }
+    for (int k = 0; k < 3; k++) gradc[i][k] = g[k];
+  }
+  comm_mode = COMM_GRADC;
+  comm->forward_comm(this, 3);
+  for (int i = 0; i < nall; i++) {
+    omega[i] = (mask[i] & groupbit) ? weight(gradc[i]) : 0.0;
+    kappa[i] = wkap[i] = 0.0;
+  }
+
+  const double kmax = 1.0 / dx, halfdx = 0.5 * dx / (DIM - 1);
+
+  // pass 2: curvature of the owned surface particles, then to the ghosts with its weight
+  // wkap (omega, or 0 where the tangential moment is too small for a curvature)
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    if (!(omega[i] > 0.0)) continue;
+    double ni[3];
+    normal(i, ni);
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    double D = 0.0, T = 0.0;
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(omega[j] > 0.0)) continue;
+      const double d[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (rsq >= cut2 || rsq == 0.0) continue;
+      double nj[3];
+      normal(j, nj);
+      const double wF = omega[j] * vol(j) * W.F(std::sqrt(rsq));
+      const double dn = d[0] * ni[0] + d[1] * ni[1] + d[2] * ni[2];
+      D += wF * ((nj[0] - ni[0]) * d[0] + (nj[1] - ni[1]) * d[1] + (nj[2] - ni[2]) * d[2]);
+      T -= wF * (rsq - dn * dn);
+    }
+    if (T >= TMIN) {
+      // the curvature at the particle's centre (clamped to 1 / dx), moved to the surface
+      // dx/2 further out: kappa / (1 + kappa dx / (2 (d-1)))
+      const double k = std::max(-kmax, std::min(kmax, (DIM - 1) * D / T));
+      kappa[i] = k / (1.0 + k * halfdx);
+      wkap[i] = omega[i];
+    }
+  }
+  comm_mode = COMM_KAPPA;
+  comm->forward_comm(this, 2);
+
+  // pass 3: curvature near the surface and the force
+  const double w0 = W.w(0.0);
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    double *o = out[i];
+    o[0] = 0.0;
+    o[1] = wkap[i];
+    normal(i, o + 2);
+    if (!(mask[i] & groupbit)) continue;
+    const double s = sigma[type[i]];
+    if (s == 0.0) continue;
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    double num = wkap[i] * kappa[i] * w0, den = wkap[i] * w0;
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(wkap[j] > 0.0)) continue;
+      const double d[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (rsq >= cut2 || rsq == 0.0) continue;
+      const double ow = wkap[j] * W.w(std::sqrt(rsq));
+      num += ow * kappa[j];
+      den += ow;
+    }
+    if (!(den > 0.0)) continue;
+    const double kbar = num / den;
+    o[0] = kbar;
+    const double c = 2.0 * s * kbar * vol(i);
+    for (int k = 0; k < 3; k++) f[i][k] += c * gradc[i][k];
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixSPHCastSurface::pack_forward_comm(int n, int *lst, double *buf, int, int *)
+{
+  int m = 0;
+  if (comm_mode == COMM_GRADC) {
+    for (int k = 0; k < n; k++)
+      for (int c = 0; c < 3; c++) buf[m++] = gradc[lst[k]][c];
+  } else {
+    for (int k = 0; k < n; k++) {
+      buf[m++] = kappa[lst[k]];
+      buf[m++] = wkap[lst[k]];
+    }
+  }
+  return m;
+}
+
+void FixSPHCastSurface::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  if (comm_mode == COMM_GRADC) {
+    for (int i = first; i < first + n; i++)
+      for (int c = 0; c < 3; c++) gradc[i][c] = buf[m++];
+  } else {
+    for (int i = first; i < first + n; i++) {
+      kappa[i] = buf[m++];
+      wkap[i] = buf[m++];
+    }
+  }
+}
+
+double FixSPHCastSurface::memory_usage()
+{
+  return (double) nmax * 11 * sizeof(double);
+}
