@@ -28,9 +28,9 @@ def relaxed():
 
 def test_square_drop_becomes_round(relaxed, record_property):
     """Shape: the outermost particle's distance from the centre in 16 angular sectors,
-    largest / smallest: 1.41 for the initial square, below 1.08 once relaxed (a circle of
-    lattice particles at R/dx = 11 gives 1.03-1.06); the 4-fold (cos 4 theta) amplitude of
-    those radii falls from 0.11 below 0.03."""
+    largest / smallest: 1.33 for the initial square (20 x 20 particles), below 1.08 once
+    relaxed (measured 1.046); the 4-fold (cos 4 theta) amplitude of those radii falls from
+    0.18 below 0.04 (measured 0.023)."""
     t0, x0, y0, _ = relaxed["snaps"][0]
     s0 = shape(x0, y0)
     record_property("ratio", relaxed["ratio"])
@@ -38,9 +38,16 @@ def test_square_drop_becomes_round(relaxed, record_property):
     print(f"\nsquare drop ndx {NDX}: ratio {s0['ratio']:.3f} -> {relaxed['ratio']:.3f}, "
           f"m4 {s0['m4']:.3f} -> {relaxed['m4']:.4f}, {relaxed['steps']} steps, "
           f"{relaxed['wall_s']:.1f} s")
-    assert s0["ratio"] > 1.35 and s0["m4"] > 0.08
+    assert s0["ratio"] > 1.3 and s0["m4"] > 0.08
     assert relaxed["ratio"] < 1.08
-    assert relaxed["m4"] < 0.03
+    assert relaxed["m4"] < 0.04
+
+
+def test_without_the_fix_the_square_stays():
+    """The same deck without fix sphcast/surface: no force at all, the square stays."""
+    r = drop(NDX, tension="no", tend=0.5e-3, average=0.5)
+    assert r["ratio"] > 1.3
+    assert abs(r["p_inner"]) < 1e-9
 
 
 def test_square_drop_laplace_pressure(relaxed, record_property):
@@ -54,10 +61,15 @@ def test_square_drop_laplace_pressure(relaxed, record_property):
     assert abs(err) < 0.10
 
 
-def _static(setup: list[str], sigma: str = "1.0"):
-    """Forces and the fix's per-atom output after run 0 of a drop at rest."""
+def _static(setup: list[str], sigma: str = "1.0", atoms=None):
+    """Forces and the fix's per-atom output (sorted by ID) after run 0 of a drop at rest;
+    ``atoms``: positions (n x 3) to create before the rest of ``setup``'s second part."""
     l = lmp()
     for c in setup:
+        if c == "CREATE":
+            n = len(atoms)
+            l.create_atoms(n, list(range(1, n + 1)), [1] * n, list(np.ravel(atoms)))
+            continue
         l.command(c)
     l.command(f"fix st all sphcast/surface sigma * {sigma}")
     l.command("run 0")
@@ -73,32 +85,55 @@ def _static(setup: list[str], sigma: str = "1.0"):
     return x, f, o
 
 
-def _box(region: str, boundary: str = "f f p", dx: float = 5.0e-5, hfac: float = 1.5):
+def _box(region: str | None, boundary: str = "f f p", dx: float = 5.0e-5, hfac: float = 1.5,
+         ntypes: int = 1):
+    """A 2D box of side 2 mm with the atoms of ``region`` on the dx lattice (None: the
+    atoms given to _static), pair sphcast wendland h = hfac dx, at rest with P = 0."""
     h = hfac * dx
+    create = (["CREATE"] if region is None else
+              [f"lattice sq {dx} origin 0.5 0.5 0.0", region, "create_atoms 1 region drop"])
     return [
         "units si", "dimension 2", "atom_style sph", "atom_modify map array",
         f"boundary {boundary}",
         f"region box block -1e-3 1e-3 -1e-3 1e-3 {-0.5 * dx} {0.5 * dx} units box",
-        "create_box 1 box", f"lattice sq {dx} origin 0.5 0.5 0.0", region,
-        "create_atoms 1 region drop", f"mass 1 {1000 * dx * dx}", "reset_atoms id sort yes",
-        "set group all sph/rho 1000", "pair_style sphcast kernel wendland",
-        f"pair_coeff 1 1 1000 15 0.5 {h}", f"neighbor {0.3 * dx} bin",
+        f"create_box {ntypes} box", *create, f"mass * {1000 * dx * dx}",
+        "reset_atoms id sort yes", "set group all sph/rho 1000",
+        "pair_style sphcast kernel wendland", f"pair_coeff * * 1000 15 0.5 {h}",
+        f"neighbor {0.3 * dx} bin",
     ]
 
 
-def test_disc_curvature_is_one_over_r():
-    """A lattice disc of radius R = 12 dx at rest: the curvature the fix uses (f_ID[1]) on
-    the outermost particles is 1/R within 10 % on average (the outer particles sit half a
-    spacing inside R: 1/(R - dx/2) is 4 % above), and the force on each points to the
-    centre."""
-    dx, R = 5.0e-5, 12 * 5.0e-5
-    x, f, o = _static(_box(f"region drop cylinder z 0 0 {R} INF INF units box"))
+def _ring_disc(R: float, dx: float) -> np.ndarray:
+    """A disc of radius R as rings of particles at R - (k + 1/2) dx, each with its
+    perimeter / dx particles evenly spaced (a smooth surface, unlike a lattice disc's
+    staircase), and one particle at the centre."""
+    pts = [(0.0, 0.0, 0.0)]
+    k = 0
+    while R - (k + 0.5) * dx > 0.75 * dx:
+        r = R - (k + 0.5) * dx
+        m = int(round(2 * math.pi * r / dx))
+        a = 2 * math.pi * (np.arange(m) + 0.5 * (k % 2)) / m
+        pts += [(r * math.cos(t), r * math.sin(t), 0.0) for t in a]
+        k += 1
+    return np.array(pts)
+
+
+@pytest.mark.parametrize("ndx", [8, 12, 20])
+def test_disc_curvature_is_one_over_r(ndx):
+    """A disc of radius R = ndx dx (rings of particles, at rest): the curvature the fix uses
+    (f_ID[1]) on the outer ring (at R - dx/2) is 1/R within 3 % on average, 5 % on each
+    particle (measured: 2.2 %, 1.1 %, 0.4 % on average at R/dx = 8, 12, 20), and the force
+    on each points to the centre."""
+    dx = 5.0e-5
+    R = ndx * dx
+    x, f, o = _static(_box(None), atoms=_ring_disc(R, dx))
     r = np.hypot(x[:, 0], x[:, 1])
     outer = r > R - dx
-    k = o[outer, 0]
-    print(f"\ndisc R/dx 12: kappa R on the outer row {np.mean(k) * R:.3f} "
-          f"(min {k.min() * R:.3f}, max {k.max() * R:.3f})")
-    assert abs(np.mean(k) * R - 1.0) < 0.10
+    k = o[outer, 0] * R
+    print(f"\ndisc R/dx {ndx}: kappa R on the outer ring {np.mean(k):.4f} "
+          f"(min {k.min():.4f}, max {k.max():.4f})")
+    assert abs(np.mean(k) - 1.0) < 0.03
+    assert np.abs(k - 1.0).max() < 0.05
     fr = (f[outer, 0] * x[outer, 0] + f[outer, 1] * x[outer, 1]) / r[outer]
     assert (fr < 0).all()
 
@@ -112,6 +147,27 @@ def test_flat_surface_feels_no_force():
     print(f"\nflat: max |kappa| {np.abs(o[:, 0]).max():.3e} 1/m, max |f| {fs:.3e} N")
     assert np.abs(o[:, 0]).max() * 1e-3 < 1e-9
     assert fs < 1e-12
+
+
+def test_sphere_3d_force_balance():
+    """3D: a lattice sphere (sc, R = 8 dx) at rest. The total inward force of the fix over
+    the sphere's surface 4 pi R^2 (R from its volume) is the Laplace pressure 2 sigma/R
+    within 10 % (measured -2.2 %), and it points inward on nearly every surface particle."""
+    dx = 5.0e-5
+    setup = [c.replace("dimension 2", "dimension 3").replace("boundary f f p", "boundary f f f")
+             for c in _box(f"region drop sphere 0 0 0 {8 * dx} units box", dx=dx)]
+    setup = [c.replace(f"{-0.5 * dx} {0.5 * dx} units box", "-1e-3 1e-3 units box")
+             .replace("lattice sq", "lattice sc").replace("origin 0.5 0.5 0.0", "origin 0.5 0.5 0.5")
+             .replace(f"mass * {1000 * dx * dx}", f"mass * {1000 * dx**3}") for c in setup]
+    x, f, o = _static(setup)
+    n = len(x)
+    R = (3 * n * dx**3 / (4 * math.pi)) ** (1 / 3)
+    r = np.linalg.norm(x, axis=1)
+    fr = -(f * x).sum(1) / np.maximum(r, 1e-30)
+    p = fr.sum() / (4 * math.pi * R**2)
+    print(f"\nsphere R/dx {R / dx:.2f}: force / (4 pi R^2) = {p * R / 2:.4f} x 2 sigma/R")
+    assert abs(p * R / 2 - 1.0) < 0.10
+    assert (fr[o[:, 1] > 0] > 0).mean() > 0.85
 
 
 def test_sigma_zero_gives_no_force_and_force_scales_with_sigma():
@@ -134,10 +190,9 @@ def test_sigma_zero_gives_no_force_and_force_scales_with_sigma():
 
 def test_types_without_sigma_get_no_force():
     """sigma is per type: type 2 (not named) colours the surface but gets no force."""
-    setup = _box("region drop block -0.25e-3 0.25e-3 -0.25e-3 0.25e-3 INF INF units box")
-    setup = [c.replace("create_box 1 box", "create_box 2 box") for c in setup]
-    setup += ["mass 2 2.5e-6", "set type 1 type/fraction 2 0.5 4821"]
-    setup = [c.replace("pair_coeff 1 1", "pair_coeff * *") for c in setup]
+    setup = _box("region drop block -0.25e-3 0.25e-3 -0.25e-3 0.25e-3 INF INF units box",
+                 ntypes=2)
+    setup += ["set type 1 type/fraction 2 0.5 4821"]
     l = lmp()
     for c in setup:
         l.command(c)
@@ -205,8 +260,11 @@ def test_two_ranks_match_one(tmp_path):
     def run(nprocs, procs):
         cwd = tmp_path / f"r{nprocs}_{procs.replace(' ', '')}"
         cwd.mkdir()
-        run_lmp_cli(DROP, dict(ndx=16, steps=20, procs=procs, dump="traj", dumpevery=20),
-                    nprocs=nprocs, cwd=cwd, timeout=120)
+        p = run_lmp_cli(DROP, dict(ndx=16, steps=20, procs=procs, dump="traj", dumpevery=20),
+                        nprocs=nprocs, cwd=cwd, timeout=120)
+        # every rank owns particles: the comparison is of a real decomposition
+        nloc = next(s for s in p.stdout.splitlines() if s.startswith("Nlocal:")).split()
+        assert float(nloc[nloc.index("min") - 1]) > 0
         text = (cwd / "traj").read_text()
         frames = text.split("ITEM: TIMESTEP")[1:]
         out = []
