@@ -4,8 +4,8 @@
    Surface tension of a liquid's free surface by the continuum surface force (CSF) of
    Brackbill, Kothe & Zemach (1992, J. Comput. Phys. 100:335) in the SPH form of Morris
    (2000, Int. J. Numer. Meth. Fluids 33:333): f = sigma kappa n delta_s. With only the
-   liquid's particles present (a free surface), in three passes over a full neighbour list
-   of the fix group (docs/fix_sphcast_surface.md):
+   liquid's particles present (a free surface), in three passes over a half (newton off)
+   neighbour list of the fix group (docs/fix_sphcast_surface.md):
      1. colour gradient   g_i = sum_j V_j grad_i W_ij            (V_j = m_j / rho_j; it points
         into the liquid); surface weight omega_i = ramp(|g_i| h; 0.1, 0.3);
      2. curvature of each surface particle (omega_i > 0), n_i = -g_i/|g_i| (outward):
@@ -55,7 +55,7 @@ enum { COMM_GRADC = 0, COMM_KAPPA = 1 };
 
 FixSPHCastSurface::FixSPHCastSurface(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), sigma(nullptr), pair(nullptr), list(nullptr), dx(0.0), nmax(0), gradc(nullptr),
-    omega(nullptr), kappa(nullptr), wkap(nullptr), out(nullptr), comm_mode(COMM_GRADC)
+    omega(nullptr), kappa(nullptr), wkap(nullptr), vol(nullptr), acc(nullptr), out(nullptr), comm_mode(COMM_GRADC)
 {
   const std::string cmd = "Fix sphcast/surface";
   if (narg < 6) utils::missing_cmd_args(FLERR, "fix sphcast/surface", error);
@@ -95,6 +95,8 @@ FixSPHCastSurface::~FixSPHCastSurface()
   memory->destroy(omega);
   memory->destroy(kappa);
   memory->destroy(wkap);
+  memory->destroy(vol);
+  memory->destroy(acc);
   memory->destroy(out);
 }
 
@@ -111,7 +113,7 @@ void FixSPHCastSurface::init()
   if (!pair) error->all(FLERR, "Fix sphcast/surface requires pair_style sphcast");
   // particle spacing from the particle volume m / rho0, averaged over the group
   dx = mean_spacing(atom, groupbit, pair->rho0, domain->dimension, world, pair->h_global / 1.5);
-  neighbor->add_request(this, NeighConst::REQ_FULL);
+  neighbor->add_request(this, NeighConst::REQ_NEWTON_OFF);
 }
 
 void FixSPHCastSurface::init_list(int, NeighList *ptr)
@@ -134,11 +136,15 @@ void FixSPHCastSurface::grow()
   memory->destroy(omega);
   memory->destroy(kappa);
   memory->destroy(wkap);
+  memory->destroy(vol);
+  memory->destroy(acc);
   memory->destroy(out);
   memory->create(gradc, nmax, 3, "sphcast/surface:gradc");
   memory->create(omega, nmax, "sphcast/surface:omega");
   memory->create(kappa, nmax, "sphcast/surface:kappa");
   memory->create(wkap, nmax, "sphcast/surface:wkap");
+  memory->create(vol, nmax, "sphcast/surface:vol");
+  memory->create(acc, nmax, 2, "sphcast/surface:acc");
   memory->create(out, nmax, 5, "sphcast/surface:out");
   for (int i = 0; i < nmax; i++)
     for (int k = 0; k < 5; k++) out[i][k] = 0.0;
@@ -178,7 +184,6 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
   Kernel W;
   W.set_h(h);
   const double cut2 = 4.0 * h * h;
-  auto vol = [&](int j) { return (rmass ? rmass[j] : mass[type[j]]) / rho[j]; };
   auto weight = [&](const double *g) {
     const double s = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * h;
     const double w = (s - SURF_LO) / (SURF_HI - SURF_LO);
@@ -192,41 +197,56 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
     for (int k = 0; k < 3; k++) n[k] = s * g[k];
   };
 
+  // the half list is a newton-off one: a pair of an owned and a ghost particle is on both
+  // ranks, so every sum below is accumulated for owned particles only (no reverse comm)
   const int inum = list->inum;
   const int *ilist = list->ilist;
   const int *numneigh = list->numneigh;
   int **firstneigh = list->firstneigh;
 
+  // volumes of the group's particles (0 outside the group: they count as empty space)
+  for (int i = 0; i < nall; i++) {
+    vol[i] = (mask[i] & groupbit) ? (rmass ? rmass[i] : mass[type[i]]) / rho[i] : 0.0;
+    gradc[i][0] = gradc[i][1] = gradc[i][2] = 0.0;
+  }
+
   // pass 1: colour gradient of the owned particles, then to the ghosts
-  for (int i = 0; i < nall; i++) gradc[i][0] = gradc[i][1] = gradc[i][2] = 0.0;
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     if (!(mask[i] & groupbit)) continue;
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2], vi = vol[i];
     double g[3] = {0.0, 0.0, 0.0};
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
       if (!(mask[j] & groupbit)) continue;
-      const double d[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      const double d[3] = {xi - x[j][0], yi - x[j][1], zi - x[j][2]};
       const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
       if (rsq >= cut2 || rsq == 0.0) continue;
-      const double vf = vol(j) * W.F(std::sqrt(rsq));
-      for (int k = 0; k < 3; k++) g[k] += vf * d[k];
+      const double F = W.F(std::sqrt(rsq));
+      const double vfj = vol[j] * F;
+      for (int k = 0; k < 3; k++) g[k] += vfj * d[k];
+      if (j < nlocal) {
+        const double vfi = vi * F;
+        for (int k = 0; k < 3; k++) gradc[j][k] -= vfi * d[k];
+      }
     }
-    for (int k = 0; k < 3; k++) gradc[i][k] = g[k];
+    for (int k = 0; k < 3; k++) gradc[i][k] += g[k];
   }
   comm_mode = COMM_GRADC;
   comm->forward_comm(this, 3);
   for (int i = 0; i < nall; i++) {
     omega[i] = (mask[i] & groupbit) ? weight(gradc[i]) : 0.0;
     kappa[i] = wkap[i] = 0.0;
+    acc[i][0] = acc[i][1] = 0.0;
   }
 
   const double kmax = 1.0 / dx, halfdx = 0.5 * dx / (DIM - 1);
 
-  // pass 2: curvature of the owned surface particles, then to the ghosts with its weight
-  // wkap (omega, or 0 where the tangential moment is too small for a curvature)
+  // pass 2: curvature of the owned surface particles (pairs of two surface particles), then
+  // to the ghosts with its weight wkap (omega, or 0 where the tangential moment is too small
+  // for a curvature). acc = (D, T).
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     if (!(omega[i] > 0.0)) continue;
@@ -243,50 +263,77 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
       if (rsq >= cut2 || rsq == 0.0) continue;
       double nj[3];
       normal(j, nj);
-      const double wF = omega[j] * vol(j) * W.F(std::sqrt(rsq));
-      const double dn = d[0] * ni[0] + d[1] * ni[1] + d[2] * ni[2];
-      D += wF * ((nj[0] - ni[0]) * d[0] + (nj[1] - ni[1]) * d[1] + (nj[2] - ni[2]) * d[2]);
-      T -= wF * (rsq - dn * dn);
+      const double F = W.F(std::sqrt(rsq));
+      const double dnn = (nj[0] - ni[0]) * d[0] + (nj[1] - ni[1]) * d[1] + (nj[2] - ni[2]) * d[2];
+      const double wFj = omega[j] * vol[j] * F;
+      const double dni = d[0] * ni[0] + d[1] * ni[1] + d[2] * ni[2];
+      D += wFj * dnn;
+      T -= wFj * (rsq - dni * dni);
+      if (j < nlocal) {    // D_j: (n_i - n_j) . x_ji = dnn; T_j with n_j
+        const double wFi = omega[i] * vol[i] * F;
+        const double dnj = d[0] * nj[0] + d[1] * nj[1] + d[2] * nj[2];
+        acc[j][0] += wFi * dnn;
+        acc[j][1] -= wFi * (rsq - dnj * dnj);
+      }
     }
-    if (T >= TMIN) {
-      // the curvature at the particle's centre (clamped to 1 / dx), moved to the surface
-      // dx/2 further out: kappa / (1 + kappa dx / (2 (d-1)))
-      const double k = std::max(-kmax, std::min(kmax, (DIM - 1) * D / T));
-      kappa[i] = k / (1.0 + k * halfdx);
-      wkap[i] = omega[i];
-    }
+    acc[i][0] += D;
+    acc[i][1] += T;
+  }
+  for (int i = 0; i < nlocal; i++) {
+    if (!(omega[i] > 0.0) || !(acc[i][1] >= TMIN)) continue;
+    // the curvature at the particle's centre (clamped to 1 / dx), moved to the surface
+    // dx/2 further out: kappa / (1 + kappa dx / (2 (d-1)))
+    const double k = std::max(-kmax, std::min(kmax, (DIM - 1) * acc[i][0] / acc[i][1]));
+    kappa[i] = k / (1.0 + k * halfdx);
+    wkap[i] = omega[i];
   }
   comm_mode = COMM_KAPPA;
   comm->forward_comm(this, 2);
 
-  // pass 3: curvature near the surface and the force
+  // pass 3: curvature near the surface, acc = (sum wkap kappa W, sum wkap W), j = i included
   const double w0 = W.w(0.0);
+  for (int i = 0; i < nlocal; i++) {
+    acc[i][0] = wkap[i] * kappa[i] * w0;
+    acc[i][1] = wkap[i] * w0;
+  }
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
+    if (!(mask[i] & groupbit)) continue;
+    const double wi = wkap[i];
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    double num = 0.0, den = 0.0;
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double wj = wkap[j];
+      if (!(wi > 0.0 || wj > 0.0) || !(mask[j] & groupbit)) continue;
+      const double d[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (rsq >= cut2 || rsq == 0.0) continue;
+      const double w = W.w(std::sqrt(rsq));
+      num += wj * kappa[j] * w;
+      den += wj * w;
+      if (j < nlocal) {
+        acc[j][0] += wi * kappa[i] * w;
+        acc[j][1] += wi * w;
+      }
+    }
+    acc[i][0] += num;
+    acc[i][1] += den;
+  }
+
+  // the force on the owned particles of the group with sigma > 0
+  for (int i = 0; i < nlocal; i++) {
     double *o = out[i];
     o[0] = 0.0;
     o[1] = wkap[i];
     normal(i, o + 2);
     if (!(mask[i] & groupbit)) continue;
     const double s = sigma[type[i]];
-    if (s == 0.0) continue;
-    const int *jlist = firstneigh[i];
-    const int jnum = numneigh[i];
-    double num = wkap[i] * kappa[i] * w0, den = wkap[i] * w0;
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      if (!(wkap[j] > 0.0)) continue;
-      const double d[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
-      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      if (rsq >= cut2 || rsq == 0.0) continue;
-      const double ow = wkap[j] * W.w(std::sqrt(rsq));
-      num += ow * kappa[j];
-      den += ow;
-    }
-    if (!(den > 0.0)) continue;
-    const double kbar = num / den;
+    if (s == 0.0 || !(acc[i][1] > 0.0)) continue;
+    const double kbar = acc[i][0] / acc[i][1];
     o[0] = kbar;
-    const double c = 2.0 * s * kbar * vol(i);
+    const double c = 2.0 * s * kbar * vol[i];
     for (int k = 0; k < 3; k++) f[i][k] += c * gradc[i][k];
   }
 }
@@ -324,5 +371,5 @@ void FixSPHCastSurface::unpack_forward_comm(int n, int first, double *buf)
 
 double FixSPHCastSurface::memory_usage()
 {
-  return (double) nmax * 11 * sizeof(double);
+  return (double) nmax * 14 * sizeof(double);
 }

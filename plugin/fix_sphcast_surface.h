@@ -39,6 +39,8 @@ class FixSPHCastSurface : public Fix {
   double *omega;     // surface weight in [0,1] from |grad c| h
   double *kappa;     // curvature of a surface particle (valid where wkap > 0)
   double *wkap;      // its weight in the curvature near the surface: omega, or 0 (no curvature)
+  double *vol;       // V = m / rho of the group's particles (0 outside it), owned and ghost
+  double **acc;      // per-pass sums of the owned particles
   double **out;      // per-atom output: curvature used, wkap, outward unit normal (3)
   int comm_mode;
 

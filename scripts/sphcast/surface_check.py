@@ -126,7 +126,7 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    times = (0.0, 0.25e-3, 0.5e-3, 1.0e-3, a.tend)
+    times = (0.0, 0.05e-3, 0.1e-3, 0.2e-3, a.tend)
     runs = []
     for ndx in a.ndx:
         r = drop(ndx, tend=a.tend, snapshots=times)
@@ -137,12 +137,13 @@ def main(argv=None) -> int:
               f"({r['steps']} steps, {r['wall_s']:.0f} s)")
 
     fine = runs[-1]
-    fig = plt.figure(figsize=(13, 6.5))
+    fig = plt.figure(figsize=(13, 7))
     ns = len(fine["snaps"])
     vmax = 1.5 * fine["laplace"]
     for k, (t, x, y, p) in enumerate(fine["snaps"]):
         ax = fig.add_subplot(2, ns, k + 1)
-        sc = ax.scatter(1e3 * x, 1e3 * y, c=p, s=4, cmap="viridis", vmin=0, vmax=vmax)
+        sc = ax.scatter(1e3 * x, 1e3 * y, c=p, s=3, cmap="viridis", vmin=0, vmax=vmax,
+                        linewidths=0)
         th = np.linspace(0, 2 * np.pi, 200)
         R = fine["R"]
         ax.plot(1e3 * (x.mean() + R * np.cos(th)), 1e3 * (y.mean() + R * np.sin(th)), "r-",
