@@ -6,7 +6,7 @@ import subprocess
 import sphcast
 
 STYLES = ["pair style plugin sphcast", "fix style plugin sphcast/integrate",
-          "fix style plugin sphcast/wall"]
+          "fix style plugin sphcast/wall", "fix style plugin sphcast/surface"]
 
 
 def test_plain_lmp_loads_the_plugin_without_plugin_load(tmp_path):
@@ -26,6 +26,7 @@ def test_plain_lmp_loads_the_plugin_without_plugin_load(tmp_path):
 
 def test_python_module_instance_has_the_styles():
     l = sphcast.lammps()
-    for style, name in (("pair", "sphcast"), ("fix", "sphcast/integrate"), ("fix", "sphcast/wall")):
+    for style, name in (("pair", "sphcast"), ("fix", "sphcast/integrate"), ("fix", "sphcast/wall"),
+                        ("fix", "sphcast/surface")):
         assert l.has_style(style, name)
     l.close()
