@@ -207,6 +207,24 @@ def test_types_without_sigma_get_no_force():
     assert np.abs(f[t == 1]).max() > 0.0
 
 
+def test_sigma_per_type_and_later_sigma_overrides():
+    """'sigma * 1.0 sigma 2 2.0': type 1 feels the force of sigma 1, type 2 twice the force
+    it feels under 'sigma * 1.0' (the later sigma overrides the range for type 2)."""
+    setup = _box("region drop block -0.25e-3 0.25e-3 -0.25e-3 0.25e-3 INF INF units box",
+                 ntypes=2)
+    setup += ["set type 1 type/fraction 2 0.5 4821"]
+    _, f1, _ = _static(setup, "1.0")
+    _, f12, _ = _static(setup, "1.0 sigma 2 2.0")
+    l = lmp()
+    for c in setup:
+        l.command(c)
+    t = np.array(l.gather_atoms("type", 0, 1))
+    l.close()
+    assert np.array_equal(f12[t == 1], f1[t == 1])
+    np.testing.assert_allclose(f12[t == 2], 2.0 * f1[t == 2], rtol=1e-14, atol=0)
+    assert np.abs(f1[t == 2]).max() > 0
+
+
 # --------------------------------------------------------------------------- errors
 
 BOX = [
