@@ -7,7 +7,8 @@
    liquid's particles present (a free surface), in three passes over a half (newton off)
    neighbour list of the fix group (docs/fix_sphcast_surface.md):
      1. colour gradient   g_i = sum_j V_j grad_i W_ij            (V_j = m_j / rho_j; it points
-        into the liquid); surface weight omega_i = ramp(|g_i| h; 0.1, 0.3);
+        into the liquid), colour c_i = sum_j V_j W_ij; surface weight
+        omega_i = ramp(|g_i| h; 0.1, 0.3) ramp(c_i; 0.95, 0.85);
      2. curvature of each surface particle (omega_i > 0), n_i = -g_i/|g_i| (outward):
           kappa_i = (d-1) sum_j w_j (n_j - n_i) . grad_i W_ij / T_i,
           T_i = - sum_j w_j F_ij (r_ij^2 - (x_ij . n_i)^2),   w_j = omega_j V_j,
@@ -79,7 +80,7 @@ FixSPHCastSurface::FixSPHCastSurface(LAMMPS *lmp, int narg, char **arg) :
     iarg += 3;
   }
 
-  comm_forward = 3;
+  comm_forward = 4;
   peratom_flag = 1;    // f_ID[1] curvature used, [2] surface weight, [3-5] outward normal
   size_peratom_cols = 5;
   peratom_freq = 1;
@@ -139,7 +140,7 @@ void FixSPHCastSurface::grow()
   memory->destroy(vol);
   memory->destroy(acc);
   memory->destroy(out);
-  memory->create(gradc, nmax, 3, "sphcast/surface:gradc");
+  memory->create(gradc, nmax, 4, "sphcast/surface:gradc");
   memory->create(omega, nmax, "sphcast/surface:omega");
   memory->create(kappa, nmax, "sphcast/surface:kappa");
   memory->create(wkap, nmax, "sphcast/surface:wkap");
@@ -184,10 +185,11 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
   Kernel W;
   W.set_h(h);
   const double cut2 = 4.0 * h * h;
+  auto ramp = [](double w) { return w <= 0.0 ? 0.0 : (w >= 1.0 ? 1.0 : w); };
+  // surface weight from |grad c| h and the colour deficit (g[3] = c)
   auto weight = [&](const double *g) {
     const double s = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) * h;
-    const double w = (s - SURF_LO) / (SURF_HI - SURF_LO);
-    return w <= 0.0 ? 0.0 : (w >= 1.0 ? 1.0 : w);
+    return ramp((s - SURF_LO) / (SURF_HI - SURF_LO)) * ramp((C_HI - g[3]) / (C_HI - C_LO));
   };
   // outward unit normal of a particle with grad c != 0
   auto normal = [&](int i, double *n) {
@@ -205,37 +207,42 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
   int **firstneigh = list->firstneigh;
 
   // volumes of the group's particles (0 outside the group: they count as empty space)
+  const double w0 = W.w(0.0);
   for (int i = 0; i < nall; i++) {
     vol[i] = (mask[i] & groupbit) ? (rmass ? rmass[i] : mass[type[i]]) / rho[i] : 0.0;
     gradc[i][0] = gradc[i][1] = gradc[i][2] = 0.0;
+    gradc[i][3] = vol[i] * w0;    // the colour c = sum_j V_j W_ij, j = i included
   }
 
-  // pass 1: colour gradient of the owned particles, then to the ghosts
+  // pass 1: colour gradient and colour of the owned particles, then to the ghosts
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     if (!(mask[i] & groupbit)) continue;
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2], vi = vol[i];
-    double g[3] = {0.0, 0.0, 0.0};
+    double g[4] = {0.0, 0.0, 0.0, 0.0};
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
       if (!(mask[j] & groupbit)) continue;
       const double d[3] = {xi - x[j][0], yi - x[j][1], zi - x[j][2]};
       const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
       if (rsq >= cut2 || rsq == 0.0) continue;
-      const double F = W.F(std::sqrt(rsq));
+      const double r = std::sqrt(rsq);
+      const double F = W.F(r), w = W.w(r);
       const double vfj = vol[j] * F;
       for (int k = 0; k < 3; k++) g[k] += vfj * d[k];
+      g[3] += vol[j] * w;
       if (j < nlocal) {
         const double vfi = vi * F;
         for (int k = 0; k < 3; k++) gradc[j][k] -= vfi * d[k];
+        gradc[j][3] += vi * w;
       }
     }
-    for (int k = 0; k < 3; k++) gradc[i][k] += g[k];
+    for (int k = 0; k < 4; k++) gradc[i][k] += g[k];
   }
   comm_mode = COMM_GRADC;
-  comm->forward_comm(this, 3);
+  comm->forward_comm(this, 4);
   for (int i = 0; i < nall; i++) {
     omega[i] = (mask[i] & groupbit) ? weight(gradc[i]) : 0.0;
     kappa[i] = wkap[i] = 0.0;
@@ -281,17 +288,16 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
   }
   for (int i = 0; i < nlocal; i++) {
     if (!(omega[i] > 0.0) || !(acc[i][1] >= TMIN)) continue;
-    // the curvature at the particle's centre (clamped to 1 / dx), moved to the surface
-    // dx/2 further out: kappa / (1 + kappa dx / (2 (d-1)))
+    // the curvature at the particle's centre, moved to the surface dx/2 further out,
+    // kappa / (1 + kappa dx / (2 (d-1))), clamped to 1 / dx
     const double k = std::max(-kmax, std::min(kmax, (DIM - 1) * acc[i][0] / acc[i][1]));
-    kappa[i] = k / (1.0 + k * halfdx);
+    kappa[i] = std::max(-kmax, std::min(kmax, k / (1.0 + k * halfdx)));
     wkap[i] = omega[i];
   }
   comm_mode = COMM_KAPPA;
   comm->forward_comm(this, 2);
 
   // pass 3: curvature near the surface, acc = (sum wkap kappa W, sum wkap W), j = i included
-  const double w0 = W.w(0.0);
   for (int i = 0; i < nlocal; i++) {
     acc[i][0] = wkap[i] * kappa[i] * w0;
     acc[i][1] = wkap[i] * w0;
@@ -345,7 +351,7 @@ int FixSPHCastSurface::pack_forward_comm(int n, int *lst, double *buf, int, int 
   int m = 0;
   if (comm_mode == COMM_GRADC) {
     for (int k = 0; k < n; k++)
-      for (int c = 0; c < 3; c++) buf[m++] = gradc[lst[k]][c];
+      for (int c = 0; c < 4; c++) buf[m++] = gradc[lst[k]][c];
   } else {
     for (int k = 0; k < n; k++) {
       buf[m++] = kappa[lst[k]];
@@ -360,7 +366,7 @@ void FixSPHCastSurface::unpack_forward_comm(int n, int first, double *buf)
   int m = 0;
   if (comm_mode == COMM_GRADC) {
     for (int i = first; i < first + n; i++)
-      for (int c = 0; c < 3; c++) gradc[i][c] = buf[m++];
+      for (int c = 0; c < 4; c++) gradc[i][c] = buf[m++];
   } else {
     for (int i = first; i < first + n; i++) {
       kappa[i] = buf[m++];
@@ -371,5 +377,5 @@ void FixSPHCastSurface::unpack_forward_comm(int n, int first, double *buf)
 
 double FixSPHCastSurface::memory_usage()
 {
-  return (double) nmax * 14 * sizeof(double);
+  return (double) nmax * 15 * sizeof(double);
 }

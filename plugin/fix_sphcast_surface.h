@@ -23,8 +23,10 @@ class FixSPHCastSurface : public Fix {
   void unpack_forward_comm(int, int, double *) override;
   double memory_usage() override;
 
-  // the surface weight ramps from 0 to 1 between these values of |grad c| h
+  // the surface weight ramps from 0 to 1 between these values of |grad c| h, times a ramp
+  // from 0 to 1 as the colour c falls from C_HI to C_LO (c = 1 inside the liquid)
   static constexpr double SURF_LO = 0.1, SURF_HI = 0.3;
+  static constexpr double C_HI = 0.95, C_LO = 0.85;
   // a surface particle whose tangential moment is below this gets no curvature of its own
   static constexpr double TMIN = 0.05;
 
@@ -35,8 +37,9 @@ class FixSPHCastSurface : public Fix {
   double dx;    // mean particle spacing (m / rho0)^(1/d) of the group, set at init
 
   int nmax;
-  double **gradc;    // grad c = sum_j V_j grad_i W_ij over the group (points into the liquid)
-  double *omega;     // surface weight in [0,1] from |grad c| h
+  double **gradc;    // grad c = sum_j V_j grad_i W_ij over the group (points into the liquid),
+                     // and [3] the colour c = sum_j V_j W_ij
+  double *omega;     // surface weight in [0,1] from |grad c| h and c
   double *kappa;     // curvature of a surface particle (valid where wkap > 0)
   double *wkap;      // its weight in the curvature near the surface: omega, or 0 (no curvature)
   double *vol;       // V = m / rho of the group's particles (0 outside it), owned and ghost

@@ -21,16 +21,20 @@ DROP = INPUTS / "surface" / "in.drop"
 NDX = 20
 
 
-@pytest.fixture(scope="module")
-def relaxed():
-    return drop(NDX, sigma=1.0, tend=4.0e-3, snapshots=(0.0,))
+KERNELS = {"wendland-1.5": dict(kernel="wendland", hfac=1.5),
+           "cubic-1.3": dict(kernel="cubic", hfac=1.3)}
+
+
+@pytest.fixture(scope="module", params=list(KERNELS))
+def relaxed(request):
+    return drop(NDX, sigma=1.0, tend=4.0e-3, snapshots=(0.0,), **KERNELS[request.param])
 
 
 def test_square_drop_becomes_round(relaxed, record_property):
     """Shape: the outermost particle's distance from the centre in 16 angular sectors,
     largest / smallest: 1.33 for the initial square (20 x 20 particles), below 1.08 once
-    relaxed (measured 1.046); the 4-fold (cos 4 theta) amplitude of those radii falls from
-    0.18 below 0.04 (measured 0.023)."""
+    relaxed (measured 1.047 Wendland C2 h = 1.5 dx, 1.040 cubic h = 1.3 dx); the 4-fold (cos 4 theta) amplitude of those radii falls from
+    0.18 below 0.04 (measured 0.018, 0.013)."""
     t0, x0, y0, _ = relaxed["snaps"][0]
     s0 = shape(x0, y0)
     record_property("ratio", relaxed["ratio"])
@@ -53,7 +57,7 @@ def test_without_the_fix_the_square_stays():
 def test_square_drop_laplace_pressure(relaxed, record_property):
     """The mean pressure within R/2 of the centre, averaged over the last quarter of the run,
     minus the background (0: pb = 0, nothing outside) is sigma/R within 10 %, R = L/sqrt(pi)
-    from the drop's area."""
+    from the drop's area (measured -2.1 % Wendland C2 h = 1.5 dx, -2.7 % cubic h = 1.3 dx)."""
     err = relaxed["p_err"]
     record_property("p_err", err)
     print(f"\nLaplace: inner {relaxed['p_inner']:.2f} Pa, sigma/R {relaxed['laplace']:.2f} Pa, "
@@ -122,7 +126,7 @@ def _ring_disc(R: float, dx: float) -> np.ndarray:
 def test_disc_curvature_is_one_over_r(ndx):
     """A disc of radius R = ndx dx (rings of particles, at rest): the curvature the fix uses
     (f_ID[1]) on the outer ring (at R - dx/2) is 1/R within 3 % on average, 5 % on each
-    particle (measured: 2.2 %, 1.1 %, 0.4 % on average at R/dx = 8, 12, 20), and the force
+    particle (measured: 0.8 %, 0.4 %, 0.1 % on average at R/dx = 8, 12, 20), and the force
     on each points to the centre."""
     dx = 5.0e-5
     R = ndx * dx
@@ -152,7 +156,7 @@ def test_flat_surface_feels_no_force():
 def test_sphere_3d_force_balance():
     """3D: a lattice sphere (sc, R = 8 dx) at rest. The total inward force of the fix over
     the sphere's surface 4 pi R^2 (R from its volume) is the Laplace pressure 2 sigma/R
-    within 10 % (measured -2.2 %), and it points inward on nearly every surface particle."""
+    within 10 % (measured -3.6 %), and it points inward on nearly every surface particle."""
     dx = 5.0e-5
     setup = [c.replace("dimension 2", "dimension 3").replace("boundary f f p", "boundary f f f")
              for c in _box(f"region drop sphere 0 0 0 {8 * dx} units box", dx=dx)]
