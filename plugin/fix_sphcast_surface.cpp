@@ -214,29 +214,54 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
     gradc[i][3] = vol[i] * w0;    // the colour c = sum_j V_j W_ij, j = i included
   }
 
-  // pass 1: colour gradient and colour of the owned particles, then to the ghosts
+  // pass 1: colour gradient and colour of the owned particles, then to the ghosts; in
+  // chunks of the list as in pair sphcast, so that the kernel evaluations vectorise:
+  // (a) compact the pairs inside the support (both in the group: V > 0) with x_ij and r^2,
+  // (b) F and W, (c) the sums in list order (the same sums as one plain loop)
+  const double *const xx = &x[0][0];
+  double *const gc = &gradc[0][0];    // contiguous nmax x 4
+  constexpr int CHUNK = 64;
+  alignas(64) int jb[CHUNK];
+  alignas(64) double db[3][CHUNK], rb[CHUNK], Fb[CHUNK], wb[CHUNK];
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
-    if (!(mask[i] & groupbit)) continue;
+    const double vi = vol[i];
+    if (!(vi > 0.0)) continue;
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2], vi = vol[i];
+    const double xi = xx[3 * i], yi = xx[3 * i + 1], zi = xx[3 * i + 2];
     double g[4] = {0.0, 0.0, 0.0, 0.0};
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      if (!(mask[j] & groupbit)) continue;
-      const double d[3] = {xi - x[j][0], yi - x[j][1], zi - x[j][2]};
-      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      if (rsq >= cut2 || rsq == 0.0) continue;
-      const double r = std::sqrt(rsq);
-      const double F = W.F(r), w = W.w(r);
-      const double vfj = vol[j] * F;
-      for (int k = 0; k < 3; k++) g[k] += vfj * d[k];
-      g[3] += vol[j] * w;
-      if (j < nlocal) {
-        const double vfi = vi * F;
-        for (int k = 0; k < 3; k++) gradc[j][k] -= vfi * d[k];
-        gradc[j][3] += vi * w;
+    for (int j0 = 0; j0 < jnum; j0 += CHUNK) {
+      const int j1 = std::min(jnum, j0 + CHUNK);
+      int n = 0;
+      for (int jj = j0; jj < j1; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const double dx0 = xi - xx[3 * j], dy0 = yi - xx[3 * j + 1], dz0 = zi - xx[3 * j + 2];
+        const double rsq = dx0 * dx0 + dy0 * dy0 + dz0 * dz0;
+        jb[n] = j;
+        db[0][n] = dx0;
+        db[1][n] = dy0;
+        db[2][n] = dz0;
+        rb[n] = rsq;
+        n += (rsq < cut2) & (rsq > 0.0) & (vol[j] > 0.0);
+      }
+      for (int k = 0; k < n; k++) {    // no gathers: slow with current microcode
+        const double r = std::sqrt(rb[k]);
+        Fb[k] = W.F(r);
+        wb[k] = W.w(r);
+      }
+      for (int k = 0; k < n; k++) {
+        const int j = jb[k];
+        const double F = Fb[k], w = wb[k];
+        const double vfj = vol[j] * F;
+        for (int c = 0; c < 3; c++) g[c] += vfj * db[c][k];
+        g[3] += vol[j] * w;
+        if (j < nlocal) {
+          const double vfi = vi * F;
+          double *gj = gc + 4 * j;
+          for (int c = 0; c < 3; c++) gj[c] -= vfi * db[c][k];
+          gj[3] += vi * w;
+        }
       }
     }
     for (int k = 0; k < 4; k++) gradc[i][k] += g[k];
@@ -298,6 +323,7 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
   comm->forward_comm(this, 2);
 
   // pass 3: curvature near the surface, acc = (sum wkap kappa W, sum wkap W), j = i included
+  double *const ac = &acc[0][0];    // contiguous nmax x 2
   for (int i = 0; i < nlocal; i++) {
     acc[i][0] = wkap[i] * kappa[i] * w0;
     acc[i][1] = wkap[i] * w0;
@@ -305,7 +331,8 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     if (!(mask[i] & groupbit)) continue;
-    const double wi = wkap[i];
+    const double wi = wkap[i], wki = wi * kappa[i];
+    const double xi = xx[3 * i], yi = xx[3 * i + 1], zi = xx[3 * i + 2];
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
     double num = 0.0, den = 0.0;
@@ -313,15 +340,16 @@ template <class Kernel, int DIM> void FixSPHCastSurface::compute_force()
       const int j = jlist[jj] & NEIGHMASK;
       const double wj = wkap[j];
       if (!(wi > 0.0 || wj > 0.0) || !(mask[j] & groupbit)) continue;
-      const double d[3] = {x[i][0] - x[j][0], x[i][1] - x[j][1], x[i][2] - x[j][2]};
+      const double d[3] = {xi - xx[3 * j], yi - xx[3 * j + 1], zi - xx[3 * j + 2]};
       const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
       if (rsq >= cut2 || rsq == 0.0) continue;
       const double w = W.w(std::sqrt(rsq));
       num += wj * kappa[j] * w;
       den += wj * w;
       if (j < nlocal) {
-        acc[j][0] += wi * kappa[i] * w;
-        acc[j][1] += wi * w;
+        double *aj = ac + 2 * j;
+        aj[0] += wki * w;
+        aj[1] += wi * w;
       }
     }
     acc[i][0] += num;
