@@ -118,6 +118,8 @@ def main(argv=None) -> int:
     ap.add_argument("--ndx", type=int, nargs="+", default=[20, 40],
                     help="particles across the square side (one run each)")
     ap.add_argument("--tend", type=float, default=4.0e-3)
+    ap.add_argument("--diff", default="none",
+                    help='density diffusion of pair sphcast, e.g. "molteni 0.1" (default none)')
     ap.add_argument("--out", default="docs/figures/surface_drop.png")
     a = ap.parse_args(argv)
 
@@ -129,7 +131,7 @@ def main(argv=None) -> int:
     times = (0.0, 0.05e-3, 0.1e-3, 0.2e-3, a.tend)
     runs = []
     for ndx in a.ndx:
-        r = drop(ndx, tend=a.tend, snapshots=times)
+        r = drop(ndx, tend=a.tend, snapshots=times, diff=a.diff)
         runs.append(r)
         print(f"ndx {ndx:3d} (R/dx {r['R_dx']:.1f}): shape ratio {r['ratio']:.3f} "
               f"(m4 {r['m4']:.4f}), inner pressure {r['p_inner']:.2f} Pa vs sigma/R "
@@ -165,7 +167,8 @@ def main(argv=None) -> int:
     ax.set_xlabel("t (ms)")
     ax.set_ylabel("mean P, r < R/2 (Pa)")
     ax.legend(fontsize=8, loc="lower right")
-    fig.suptitle("fix sphcast/surface: 2D square drop, sigma = 1 N/m, L = 1 mm "
+    extra = "" if a.diff == "none" else f", diffusion {a.diff}"
+    fig.suptitle(f"fix sphcast/surface: 2D square drop, sigma = 1 N/m, L = 1 mm{extra} "
                  "(python -m sphcast.surface_check)", fontsize=10)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
