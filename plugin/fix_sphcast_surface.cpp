@@ -15,6 +15,8 @@
         the divergence of n normalised by the tangential moment of the same (truncated)
         neighbour set, so that it is exact for a circle or a sphere (a variant of the
         reproducing divergence of Adami, Hu & Adams 2010, J. Comput. Phys. 229:5011);
+        moved to the surface dx/2 beyond the particle, kappa / (1 + kappa dx / (2 (d-1))),
+        and clamped to |kappa| <= 1/dx;
      3. the curvature near the surface, kbar_i = sum_j omega_j kappa_j W_ij / sum_j omega_j W_ij,
         and the force F_i = 2 sigma_i kbar_i V_i g_i.
    The force of step 3 is exactly what pair sphcast's pressure term -m_j (P_i + P_j)/(rho_i
