@@ -9,6 +9,7 @@
 #include "compute_sphcast_fill.h"
 #include "fix_sphcast_inlet.h"
 #include "fix_sphcast_integrate.h"
+#include "fix_sphcast_thermal.h"
 #include "fix_sphcast_wall.h"
 #include "pair_sphcast.h"
 
@@ -32,6 +33,11 @@ static Fix *fix_sphcast_inlet_creator(LAMMPS *lmp, int argc, char **argv)
 static Fix *fix_sphcast_wall_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSPHCastWall(lmp, argc, argv);
+}
+
+static Fix *fix_sphcast_thermal_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSPHCastThermal(lmp, argc, argv);
 }
 
 static Compute *compute_sphcast_fill_creator(LAMMPS *lmp, int argc, char **argv)
@@ -69,6 +75,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "sphcast/inlet";
   plugin.info = "sphcast: inlet patch injecting particles at a velocity or flow rate";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_inlet_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.name = "sphcast/thermal";
+  plugin.info = "sphcast: temperature, conduction, mould heat loss, latent heat, solid fraction";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_thermal_creator;
   (*reg)(&plugin, lmp);
 
   plugin.style = "compute";
