@@ -234,6 +234,9 @@ void FixSPHCastThermal::init()
                                : lattice_norm<CubicSpline<2>>(h, dx);
 
   if (stop_on) check_post_force_order();
+  if (comm->me == 0 && wall_mode == WALL_HTC)
+    utils::logmesg(lmp, "{}: interface area weight Lambda = {:.8g} (dx = {:.8g}, h = {:.8g})\n",
+                   CMD, area_norm, dx, h);
 
   // explicit stability of the heat update (forward Euler): diffusion number and wall rate
   double rho_min = std::numeric_limits<double>::max();

@@ -212,6 +212,19 @@ def test_two_ranks_match_one(tmp_path):
     assert np.abs(Ta - (3000.0 * a["x"] - 12.0)).max() > 1e-6    # it did cool
 
 
+def test_newton_off_matches_on():
+    """The half-list bookkeeping without newton (pairs with ghosts on both sides): the same
+    temperatures and velocities as with newton on, to 1e-12."""
+    res = []
+    for nw in ("on", "off"):
+        l = tc.open_bar(dict(MOVING, newton=nw))
+        l.command("run 50")
+        res.append(state(l))
+        l.close()
+    for a, b in zip(*res):
+        assert np.abs(a - b).max() <= 1e-12 * max(np.abs(a).max(), 1e-30)
+
+
 # ------------------------------------------------------------------ errors
 BASE = ["units si", "dimension 2", "atom_style sph", "boundary f p p",
         "region box block 0 0.01 0 0.004 -0.0005 0.0005", "create_box 2 box",

@@ -1,6 +1,7 @@
 """fix sphcast/thermal against exact solutions; writes docs/figures/thermal_*.png.
 
-    python -m sphcast.thermal_check [--out docs] [--fine]
+    python -m sphcast.thermal_check [--out docs]
+    python -m sphcast.thermal_check --plate PLATE_OUT     (plot a plate run's last dump)
 
 Cases (inputs/thermal/in.bar, a quasi-1D 2D bar of particles at rest, dx = 1 mm,
 rho = 1000 kg/m^3, cp = 1000 J/kg/K, k = 1 W/m/K, so alpha = 1e-6 m^2/s):
@@ -184,13 +185,70 @@ def newton_case(kernel: str = "cubic", nx: int = 6, ny: int = 4, htc: float = 10
             "T_exact": Te, "err": err, "max_err": max(err), "energy": max(abs(b) for b in bal)}
 
 
+def read_dump(path: Path) -> tuple[float, dict]:
+    """The last snapshot of a LAMMPS text dump: (timestep, columns)."""
+    lines = Path(path).read_text().splitlines()
+    k = max(i for i, s in enumerate(lines) if s.startswith("ITEM: TIMESTEP"))
+    step = float(lines[k + 1])
+    n = int(lines[k + 3])
+    a = next(i for i in range(k, len(lines)) if lines[i].startswith("ITEM: ATOMS"))
+    cols = lines[a].split()[2:]
+    data = np.loadtxt(lines[a + 1:a + 1 + n], ndmin=2)
+    out = {c: data[:, i] for i, c in enumerate(cols)}
+    out["box"] = np.array([[float(v) for v in lines[k + 5 + c].split()[:2]] for c in range(3)])
+    return step, out
+
+
+def plot_plate(folder: Path, png: Path, fix: str = "therm") -> dict:
+    """Temperature and solid fraction of the plate's last metal dump (x-z view, the particles
+    through the thickness overlaid), from a run of in.plate -var thermal yes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    dumps = sorted(folder.glob("metal.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+    if not dumps:
+        raise FileNotFoundError(f"no metal.*.dump in {folder}")
+    step, d = read_dump(dumps[-1])
+    T, fs = d[f"f_{fix}[1]"], d[f"f_{fix}[2]"]
+    t = None
+    tt = folder / "thermal.txt"
+    if tt.exists():
+        rows = np.loadtxt(tt, ndmin=2)
+        t = float(rows[-1, 0])
+    fg, ax = plt.subplots(1, 2, figsize=(12, 5))
+    o = np.argsort(T)[::-1]    # cold particles on top
+    sc = ax[0].scatter(d["x"][o] * 1e3, d["z"][o] * 1e3, c=T[o], s=6, cmap="inferno")
+    fg.colorbar(sc, ax=ax[0], label="T")
+    o = np.argsort(fs)
+    sc = ax[1].scatter(d["x"][o] * 1e3, d["z"][o] * 1e3, c=fs[o], s=6, cmap="viridis",
+                       vmin=0, vmax=max(0.5, fs.max()))
+    fg.colorbar(sc, ax=ax[1], label="solid fraction")
+    for a_ in ax:
+        a_.set_aspect("equal"); a_.set_xlabel("x (mm)"); a_.set_ylabel("z (mm)")
+        a_.set_xlim(d["box"][0] * 1e3); a_.set_ylim(d["box"][2] * 1e3)
+    title = f"step {step:.0f}" + (f", t = {t:.3f} s" if t is not None else "")
+    ax[0].set_title(f"plate, temperature ({title})"); ax[1].set_title("solid fraction")
+    fg.text(0.01, 0.01, f"python -m sphcast.thermal_check --plate {folder.name}", fontsize=7)
+    fg.tight_layout(); fg.savefig(png, dpi=120); plt.close(fg)
+    return {"step": step, "time": t, "n": len(T), "T_min": float(T.min()), "T_max": float(T.max()),
+            "T_mean": float(T.mean()), "fs_max": float(fs.max()), "n_stopped": int((fs >= 0.5).sum())}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="docs")
+    ap.add_argument("--plate", default=None, help="only plot the last metal dump of this plate "
+                    "output folder (in.plate -var thermal yes) to figures/thermal_plate.png")
     a = ap.parse_args(argv)
     out = Path(a.out)
     fig = out / "figures"
     fig.mkdir(parents=True, exist_ok=True)
+    if a.plate:
+        print(json.dumps(plot_plate(Path(a.plate), fig / "thermal_plate.png"), indent=1))
+        return 0
     import matplotlib
 
     matplotlib.use("Agg")
