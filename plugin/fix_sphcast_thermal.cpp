@@ -428,6 +428,7 @@ void FixSPHCastThermal::heat_step(double dt)
 
 template <class Kernel, int WALL> void FixSPHCastThermal::heat_loop()
 {
+  // pack what a pair reads of each particle (owned + ghost) into one cache line
   double **x = atom->x;
   const double *rho = atom->rho;
   const double *rmass = atom->rmass;
@@ -435,60 +436,74 @@ template <class Kernel, int WALL> void FixSPHCastThermal::heat_loop()
   const int *type = atom->type;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
   const int newton = force->newton_pair;
   const double *rho0 = pair->rho0;
   NeighList *list = pair->list;
   if (!list) error->all(FLERR, "{}: pair sphcast has no neighbour list yet", CMD);
+  pk_.resize(nall);
+  for (int i = 0; i < nall; i++) {
+    HeatPart &p = pk_[i];
+    p.x[0] = x[i][0];
+    p.x[1] = x[i][1];
+    p.x[2] = x[i][2];
+    p.T = out[i][0];
+    const double m = rmass ? rmass[i] : mass[type[i]];
+    p.V = m / rho[i];
+    p.V0 = m / rho0[type[i]];
+    p.kind = (mask[i] & groupbit) ? KIND_METAL
+                                  : ((WALL != WALL_NONE && (mask[i] & wallbit)) ? KIND_WALL : KIND_OTHER);
+  }
+  const HeatPart *pk = pk_.data();
 
   Kernel W;
   const double h = pair->h_global;
   W.set_h(h);
   const double cutsq = 4.0 * h * h;
   const double two_k = 2.0 * k;
-  const double iarea = area_norm > 0.0 ? 1.0 / area_norm : 0.0;
+  const double htc_a = area_norm > 0.0 ? htc / area_norm : 0.0;
   double qwall = 0.0;
 
   for (int ii = 0; ii < list->inum; ii++) {
     const int i = list->ilist[ii];
-    const bool im = mask[i] & groupbit;
-    const bool iw = WALL != WALL_NONE && (mask[i] & wallbit);
-    if (!im && !iw) continue;
+    const HeatPart &pi = pk[i];
+    if (pi.kind == KIND_OTHER) continue;
     const int *jlist = list->firstneigh[i];
     const int jnum = list->numneigh[i];
-    const double mi = rmass ? rmass[i] : mass[type[i]];
+    double acci = 0.0;
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      const bool jm = mask[j] & groupbit;
-      const bool jw = WALL != WALL_NONE && (mask[j] & wallbit);
-      if (!((im && jm) || (im && jw) || (iw && jm))) continue;
-      const double d0 = x[i][0] - x[j][0], d1 = x[i][1] - x[j][1], d2 = x[i][2] - x[j][2];
+      const HeatPart &pj = pk[j];
+      const int kind = pi.kind + pj.kind;    // 2: metal-metal, 5: metal-wall
+      if (kind != 2 && (WALL == WALL_NONE || kind != 5)) continue;
+      const double d0 = pi.x[0] - pj.x[0], d1 = pi.x[1] - pj.x[1], d2 = pi.x[2] - pj.x[2];
       const double rsq = d0 * d0 + d1 * d1 + d2 * d2;
       if (rsq >= cutsq) continue;
       const double r = std::sqrt(rsq);
-      const double mj = rmass ? rmass[j] : mass[type[j]];
-      if (im && jm) {
+      if (kind == 2) {
         // conduction, heat into i (W); F <= 0 so heat flows from hot to cold
-        const double q = two_k * (mi / rho[i]) * (mj / rho[j]) * W.F(r) * (out[i][0] - out[j][0]);
-        acc[i] += q;
+        const double q = two_k * pi.V * pj.V * W.F(r) * (pi.T - pj.T);
+        acci += q;
         if (newton || j < nlocal) acc[j] -= q;
         continue;
       }
       if constexpr (WALL != WALL_NONE) {
-        const int a = im ? i : j, b = im ? j : i;    // metal a, wall b
-        const double ma = im ? mi : mj, mb = im ? mj : mi;
+        const bool im = pi.kind == KIND_METAL;
+        const HeatPart &pa = im ? pi : pj;    // metal a, wall b
+        const HeatPart &pb = im ? pj : pi;
         double q;    // heat into the metal particle a (W)
-        if constexpr (WALL == WALL_HTC) {
-          const double area = (ma / rho0[type[a]]) * (mb / rho0[type[b]]) * W.w(r) * iarea;
-          q = -htc * area * (out[a][0] - Twall);
-        } else {
-          q = two_k * (ma / rho[a]) * (mb / rho0[type[b]]) * W.F(r) * (out[a][0] - out[b][0]);
-        }
-        if (newton || a < nlocal) {
-          acc[a] += q;
+        if constexpr (WALL == WALL_HTC) q = -htc_a * pa.V0 * pb.V0 * W.w(r) * (pa.T - Twall);
+        else q = two_k * pa.V * pb.V0 * W.F(r) * (pa.T - pb.T);
+        if (im) {
+          acci += q;
+          qwall -= q;
+        } else if (newton || j < nlocal) {
+          acc[j] += q;
           qwall -= q;
         }
       }
     }
+    acc[i] += acci;
   }
   q_now += qwall;
 }
@@ -602,13 +617,14 @@ void FixSPHCastThermal::mush_forces()
 }
 
 /* Extra laminar viscosity of the mush (the form of pair sphcast's laminar term, Morris,
-   Fox & Zhu 1997): f_i += m_i m_j (mu'_i + mu'_j)/(rho_i rho_j) F_ij v_ij with
+   Fox & Zhu 1997): f_i += m_i m_j (mu'_i + mu'_j)/(rho0_i rho0_j) F_ij v_ij with
    mu' = mu (r(fs) - 1), between metal particles; pairs with no mush on either side skip.
    The densities are the types' rho0: the term is then the same at a run's setup (where
    fix sphcast/integrate has put rho(t) back) as in the step that computed those forces
    (with the predictor rho*), so a restart continues exactly. */
 template <class Kernel> void FixSPHCastThermal::visc_loop()
 {
+  // pack each particle's position, velocity, m/rho0 and mu' once (pow once per particle)
   double **x = atom->x;
   double **vest = atom->vest;
   const double *rmass = atom->rmass;
@@ -616,11 +632,23 @@ template <class Kernel> void FixSPHCastThermal::visc_loop()
   const int *type = atom->type;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
   const int newton = force->newton_pair;
   const double *mu = pair->mu;
+  const double *rho0 = pair->rho0;
   NeighList *list = pair->list;
-  std::vector<double> irho0(atom->ntypes + 1, 0.0);
-  for (int t = 1; t <= atom->ntypes; t++) irho0[t] = 1.0 / pair->rho0[t];
+  vk_.resize(nall);
+  for (int i = 0; i < nall; i++) {
+    ViscPart &p = vk_[i];
+    for (int c = 0; c < 3; c++) {
+      p.x[c] = x[i][c];
+      p.v[c] = vest[i][c];
+    }
+    p.mo = (rmass ? rmass[i] : mass[type[i]]) / rho0[type[i]];
+    p.mup = (mask[i] & groupbit) ? mu[type[i]] * (mush.ratio(out[i][1]) - 1.0) : 0.0;
+    p.metal = (mask[i] & groupbit) ? 1 : 0;
+  }
+  const ViscPart *pk = vk_.data();
 
   Kernel W;
   const double h = pair->h_global;
@@ -629,29 +657,26 @@ template <class Kernel> void FixSPHCastThermal::visc_loop()
 
   for (int ii = 0; ii < list->inum; ii++) {
     const int i = list->ilist[ii];
-    if (!(mask[i] & groupbit)) continue;
-    const double xi = mush.ratio(out[i][1]) - 1.0;
+    const ViscPart &pi = pk[i];
+    if (!pi.metal) continue;
     const int *jlist = list->firstneigh[i];
     const int jnum = list->numneigh[i];
-    const double mi = rmass ? rmass[i] : mass[type[i]];
-    const double mui = mu[type[i]] * xi;
+    double fi[3] = {0.0, 0.0, 0.0};
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      if (!(mask[j] & groupbit)) continue;
-      const double xj = mush.ratio(out[j][1]) - 1.0;
-      if (xi == 0.0 && xj == 0.0) continue;
-      const double d0 = x[i][0] - x[j][0], d1 = x[i][1] - x[j][1], d2 = x[i][2] - x[j][2];
+      const ViscPart &pj = pk[j];
+      if (!pj.metal || (pi.mup == 0.0 && pj.mup == 0.0)) continue;
+      const double d0 = pi.x[0] - pj.x[0], d1 = pi.x[1] - pj.x[1], d2 = pi.x[2] - pj.x[2];
       const double rsq = d0 * d0 + d1 * d1 + d2 * d2;
       if (rsq >= cutsq) continue;
-      const double mj = rmass ? rmass[j] : mass[type[j]];
-      const double fv = mi * mj * (mui + mu[type[j]] * xj) * irho0[type[i]] * irho0[type[j]] *
-          W.F(std::sqrt(rsq));
+      const double fv = pi.mo * pj.mo * (pi.mup + pj.mup) * W.F(std::sqrt(rsq));
       for (int c = 0; c < 3; c++) {
-        const double fc = fv * (vest[i][c] - vest[j][c]);
-        acc[3 * i + c] += fc;
+        const double fc = fv * (pi.v[c] - pj.v[c]);
+        fi[c] += fc;
         if (newton || j < nlocal) acc[3 * j + c] -= fc;
       }
     }
+    for (int c = 0; c < 3; c++) acc[3 * i + c] += fi[c];
   }
 }
 

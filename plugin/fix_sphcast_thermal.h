@@ -12,6 +12,7 @@
 #include "sphcast_thermal.h"
 
 #include <string>
+#include <vector>
 
 namespace LAMMPS_NS {
 
@@ -70,6 +71,21 @@ class FixSPHCastThermal : public Fix {
   int any_mush;              // some particle (any rank) has fs > 0
   bigint vec_step;
   double vec[9];
+
+  // per particle (owned + ghost), packed once per heat update for the pair loop
+  enum { KIND_METAL = 1, KIND_WALL = 4, KIND_OTHER = 16 };
+  struct alignas(64) HeatPart {
+    double x[3];
+    double T, V, V0;    // temperature, m/rho, m/rho0
+    int kind;
+  };
+  std::vector<HeatPart> pk_;
+  struct alignas(64) ViscPart {
+    double x[3], v[3];
+    double mo, mup;    // m/rho0, the extra viscosity mu (r(fs) - 1)
+    int metal;
+  };
+  std::vector<ViscPart> vk_;
 
   class PairSPHCast *pair;
   int kernel, dim;
