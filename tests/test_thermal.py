@@ -61,6 +61,24 @@ def test_newton_cooling_into_the_mould():
     assert r["energy"] < 1e-10
 
 
+def test_every_n_updates_over_the_elapsed_time():
+    """every 5 advances T over the 5 steps elapsed: the erf profile of every 1 within 0.1 %
+    of the jump after 100 s, and nothing changes between updates."""
+    res = []
+    for n in (1, 5):
+        th = (f"pour 0 init v_T0 k 1 cp 1000 latent 0 liquidus -1000 solidus -1000 stop none "
+              f"viscosity none every {n}")
+        l = tc.open_bar({"nx": 40, "ny": 4, "th": th, "dt": 0.02, "init": "100.0*(x<0.02)"})
+        l.command("run 5000")
+        res.append(tc.metal_state(l)["T"])
+        if n == 5:
+            l.command("run 4")
+            assert np.array_equal(tc.metal_state(l)["T"], res[-1])
+        l.close()
+    assert np.abs(res[0] - res[1]).max() < 0.1
+    assert np.abs(res[0] - res[1]).max() > 0.0
+
+
 def test_conduction_conserves_energy_and_perfect_wall_balance():
     """Perfect-contact chill: metal enthalpy + heat conducted into the chill is constant."""
     l = tc.open_bar({"nx": 20, "ny": 4, "th": "pour 20 k 1 cp 1000 latent 1e5 liquidus 0 "
