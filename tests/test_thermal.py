@@ -79,6 +79,28 @@ def test_every_n_updates_over_the_elapsed_time():
     assert np.abs(res[0] - res[1]).max() > 0.0
 
 
+@pytest.mark.parametrize("kernel,hfac", [("cubic", 1.2), ("wendland", 1.5)])
+def test_interface_area_exact_3d(kernel, hfac):
+    """3D slab (6 x 4 x 4 particles) next to 3 wall layers, periodic in y and z: the heat
+    flow to the wall is htc A dT (A = 16 mm^2) to 1e-12 for both kernels and supports."""
+    l = lmp()
+    for c in ["units si", "dimension 3", "atom_style sph", "boundary f p p", "atom_modify map array",
+              "region box block -0.006 0.008 0 0.004 0 0.004", "create_box 2 box",
+              "lattice sc 0.001 origin 0.5 0.5 0.5",
+              "region rm block 0 0.006 INF INF INF INF units box",
+              "region rw block -0.003 0 INF INF INF INF units box",
+              "create_atoms 1 region rm", "create_atoms 2 region rw", "mass * 1.0e-6",
+              "set group all sph/rho 1000", "group metal type 1", "group wall type 2",
+              f"pair_style sphcast kernel {kernel}", f"pair_coeff * * 1000 10 0.01 {hfac * 1e-3}",
+              "neighbor 0.0003 bin", "neigh_modify exclude type 2 2", "timestep 1e-3",
+              "fix th metal sphcast/thermal pour 100 k 100 cp 1000 latent 0 liquidus -1000 "
+              "solidus -1000 stop none viscosity none wall wall 0 100", "run 1"]:
+        l.command(c)
+    q = l.extract_fix("th", 0, 1, 6)
+    l.close()
+    assert q == pytest.approx(100.0 * 0.004 * 0.004 * 100.0, rel=1e-12)
+
+
 def test_conduction_conserves_energy_and_perfect_wall_balance():
     """Perfect-contact chill: metal enthalpy + heat conducted into the chill is constant."""
     l = tc.open_bar({"nx": 20, "ny": 4, "th": "pour 20 k 1 cp 1000 latent 1e5 liquidus 0 "
