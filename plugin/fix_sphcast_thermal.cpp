@@ -835,5 +835,6 @@ void FixSPHCastThermal::unpack_restart(int nlocal, int nth)
 
 double FixSPHCastThermal::memory_usage()
 {
-  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_acc * 3 * sizeof(double);
+  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_acc * 3 * sizeof(double) +
+      (double) pk_.capacity() * sizeof(HeatPart) + (double) vk_.capacity() * sizeof(ViscPart);
 }
