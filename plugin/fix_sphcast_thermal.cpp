@@ -7,10 +7,11 @@
                  - sum_b htc (T_i - T_w) a_ib                           mould (wall htc)
    with F = (1/r) dW/dr of pair sphcast's kernel (Brookshaw 1985; Cleary & Monaghan 1999,
    J. Comput. Phys. 148:227, with the harmonic mean 4 k_i k_j/(k_i+k_j) = 2 k for one k),
-   V = m/rho, and the interface area a_ib = V_i V_b W_ib / Lambda of a metal-wall pair,
-   Lambda the flat-lattice sum that makes a plane lattice wall of area A take exactly
-   htc A (T - T_w). `wall GROUP Tw perfect` instead conducts into the wall particles held at
-   Tw (a Dirichlet boundary, the chill of perfect contact).
+   V = m/rho, and the interface area a_ib = V0_i V0_b W_ib / Lambda (V0 = m/rho0) of a
+   metal-wall pair, Lambda the flat-lattice sum that makes a plane lattice wall of area A
+   take exactly htc A (T - T_w). `wall GROUP Tw perfect` instead conducts into the wall
+   particles at the image temperature 2 Tw - T~_b (a Dirichlet boundary on the interface,
+   the chill of perfect contact).
    The solid fraction fs(H) raises the viscosity by an extra laminar (Morris 1997) term with
    mu_i (r(fs_i) - 1), r the Krieger-Dougherty factor, and particles with fs >= stop are held
    (v = vest = f = 0). The pairs are those of pair sphcast's half list: the fix adds no
