@@ -10,6 +10,7 @@
 #include "fix_sphcast_inlet.h"
 #include "fix_sphcast_integrate.h"
 #include "fix_sphcast_surface.h"
+#include "fix_sphcast_thermal.h"
 #include "fix_sphcast_wall.h"
 #include "pair_sphcast.h"
 
@@ -38,6 +39,11 @@ static Fix *fix_sphcast_wall_creator(LAMMPS *lmp, int argc, char **argv)
 static Fix *fix_sphcast_surface_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new FixSPHCastSurface(lmp, argc, argv);
+}
+
+static Fix *fix_sphcast_thermal_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new FixSPHCastThermal(lmp, argc, argv);
 }
 
 static Compute *compute_sphcast_fill_creator(LAMMPS *lmp, int argc, char **argv)
@@ -80,6 +86,11 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "sphcast/surface";
   plugin.info = "sphcast: surface tension of a free surface (CSF, sigma per type)";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_surface_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.name = "sphcast/thermal";
+  plugin.info = "sphcast: temperature, conduction, mould heat loss, latent heat, solid fraction";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &fix_sphcast_thermal_creator;
   (*reg)(&plugin, lmp);
 
   plugin.style = "compute";
