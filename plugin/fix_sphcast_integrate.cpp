@@ -50,7 +50,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
-    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(0.99),
+    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0),
     kernel_kind(0), nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
@@ -67,7 +67,8 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "dt/cfl" && key != "dt/force" && key != "dt/visc" && key != "dt/max" &&
-        key != "dt/min" && key != "shift" && key != "reinit" && key != "reinit/centroid")
+        key != "dt/min" && key != "shift" && key != "reinit" && key != "reinit/centroid" &&
+        key != "reinit/floor")
       error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
@@ -99,6 +100,10 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
       reinit_eps = x;
       if (!(x > 0.0 && x < 1.0))
         error->all(FLERR, "Fix sphcast/integrate: reinit/centroid {} must be in (0,1)", val);
+    } else if (key == "reinit/floor") {
+      reinit_floor = x;
+      if (!(x >= 0.5 && x <= 1.0))
+        error->all(FLERR, "Fix sphcast/integrate: reinit/floor {} must be in [0.5,1]", val);
     } else if (key == "dt/max") {
       dt_max = x;
       if (!(x > 0.0)) error->all(FLERR, "Fix sphcast/integrate: dt/max {} must be > 0", val);
@@ -113,8 +118,9 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   if (dt_min >= dt_max)
     error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be below dt/max {}", dt_min, dt_max);
   for (int k = 3; k < narg; k += 2)
-    if (strcmp(arg[k], "reinit/centroid") == 0 && !reinit_on)
-      error->all(FLERR, "Fix sphcast/integrate: reinit/centroid needs reinit");
+    if ((strcmp(arg[k], "reinit/centroid") == 0 || strcmp(arg[k], "reinit/floor") == 0) &&
+        !reinit_on)
+      error->all(FLERR, "Fix sphcast/integrate: {} needs reinit", arg[k]);
   if (!adaptive) {
     for (int k = 3; k < narg; k += 2)
       if (strcmp(arg[k], "dt/min") == 0 || strcmp(arg[k], "dt/max") == 0 ||
@@ -303,7 +309,8 @@ void FixSPHCastIntegrate::final_integrate()
    Interior density re-initialisation (opt-in keyword reinit THETA):
      S_i = m_i W(0) + sum_j m_j W_ij       (fluid and wall neighbours within 2h)
      c_i = | sum_j W_ij (x_j - x_i) | / ( h sum_j W_ij )
-     rho_i <- rho_i + THETA (S_i - rho_i)   where c_i < reinit/centroid (default 0.15)
+     rho_i <- rho_i + THETA (max(S_i, F rho0) - rho_i)
+                                where c_i < reinit/centroid (default 0.15), F = reinit/floor
    The continuity form sum_j m_j v_ij . grad W_ij is the time derivative of S_i, so
    rho_i - S_i never changes along a particle's path: a particle made at rho0 with part of
    its kernel empty (an inlet layer, the free surface of the initial fluid, a stretched

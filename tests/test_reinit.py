@@ -58,23 +58,24 @@ def one_step(extra: str = ""):
     return x, rho
 
 
-def expected(rho, S, theta, floor=0.99):
+def expected(rho, S, theta, floor=1.0):
     target = np.maximum(S, floor * RHO0)
     move = (target < rho) | (S > rho)
     return np.where(move, rho + theta * (target - rho), rho)
 
 
 def test_reinit_is_the_documented_relaxation():
-    """rho_i <- rho_i + THETA (max(S_i, 0.99 rho0) - rho_i), S_i the kernel sum, to 1e-12."""
+    """rho_i <- rho_i + THETA (max(S_i, F rho0) - rho_i), S_i the kernel sum, to 1e-12."""
     x0, rho0 = one_step()
-    x1, rho1 = one_step("reinit 0.5 reinit/centroid 0.99")
-    assert np.abs(x1 - x0).max() == 0.0    # applied after the step: positions untouched
-    S, c = kernel_sums(x1, N * DX)
-    assert c.max() < 0.99
-    assert np.abs(S / RHO0 - 1.0).max() > 0.02    # the disordered block: S far from rho
-    want = expected(rho0, S, 0.5)
-    assert np.abs(rho1 - want).max() <= 1e-12 * RHO0
-    assert np.abs(rho1 - rho0).max() > 1e-3 * RHO0
+    for floor in (1.0, 0.95):
+        x1, rho1 = one_step(f"reinit 0.5 reinit/centroid 0.99 reinit/floor {floor}")
+        assert np.abs(x1 - x0).max() == 0.0    # applied after the step: positions untouched
+        S, c = kernel_sums(x1, N * DX)
+        assert c.max() < 0.99
+        assert np.abs(S / RHO0 - 1.0).max() > 0.02    # the disordered block: S far from rho
+        want = expected(rho0, S, 0.5, floor)
+        assert np.abs(rho1 - want).max() <= 1e-12 * RHO0
+        assert np.abs(rho1 - rho0).max() > 1e-3 * RHO0
 
 
 def test_centroid_threshold_leaves_lopsided_particles_alone():
@@ -130,11 +131,15 @@ def inner_spacing(d):
     return dist[inner, 1:].mean() / DX, d["c_prho"][inner].mean()
 
 
-@pytest.mark.parametrize("rein, lo, hi", [("none", 1.09, 1.11), ("reinit 0.02", 0.97, 1.02)])
+@pytest.mark.parametrize("rein, lo, hi", [("none", 1.09, 1.11),
+                                          ("reinit 0.02", 1.09, 1.11),
+                                          ("reinit 0.02 reinit/floor 0.99", 0.97, 1.02)])
 def test_foam_block_contracts_to_the_lattice_spacing(tmp_path, rein, lo, hi):
     """A free 16 x 16 block at 1.1 dx and rho0: plain continuity keeps it at 1.1 dx (its
-    kernel sum is 0.83 rho0 and nothing ties rho to it); with reinit 0.02 it contracts to
-    the lattice spacing, 0.97-1.02 dx between nearest neighbours, at rho0 within 1 %."""
+    kernel sum is 0.83 rho0 and nothing ties rho to it). So does reinit with its default
+    floor rho0, which never puts the fluid under tension. With reinit/floor 0.99 (tension
+    down to P = B (0.99^7 - 1)) it contracts to the lattice spacing, 0.97-1.02 dx between
+    nearest neighbours, at rho0 within 1 %."""
     deck = foam_deck(tmp_path)
     out = tmp_path / "foam.dump"
     run_lmp_cli(deck, dict(procs="1 1 1", rein="dt/min 0" if rein == "none" else rein, steps=1500,
@@ -144,12 +149,61 @@ def test_foam_block_contracts_to_the_lattice_spacing(tmp_path, rein, lo, hi):
     assert abs(r / RHO0 - 1.0) < 0.01
 
 
+COLUMN = """units si
+dimension 2
+atom_style sph
+boundary p f p
+atom_modify map array
+region box block 0 {W} 0 0.04 -0.0005 0.0005
+create_box 1 box
+lattice sq {a} origin 0.5 0.5 0.0
+region blk block 0 {W} 0 {Hc} -0.0005 0.0005 units box
+create_atoms 1 region blk
+mass 1 {m}
+reset_atoms id sort yes
+set group all sph/rho 1000
+pair_style sphcast kernel cubic viscosity laminar
+pair_coeff 1 1 1000 10 0.05 {h}
+neighbor {skin} bin
+neigh_modify every 1 delay 0 check yes
+fix g all gravity 9.81 vector 0 -1 0
+fix int all sphcast/integrate dt/cfl 0.25 ${{rein}}
+fix floor all wall/reflect ylo EDGE
+fix 2d all enforce2d
+timestep {dt}
+compute prho all property/atom rho
+run ${{steps}}
+write_dump all custom ${{out}} id x y z c_prho modify sort id format float %.17g
+"""
+
+
+@pytest.mark.parametrize("rein, lo, hi", [("none", 0.85, 0.95), ("reinit 0.02", 0.97, 1.04)])
+def test_foam_column_settles_to_the_lattice_density(tmp_path, rein, lo, hi):
+    """The casting case: a 12 x 16 foam column (1.1 dx, rho0) on a floor under gravity.
+    Without reinit it stands on its foam: it settles from 0.83 to 0.925 particles per
+    lattice site (measured) and stops there, the excess density holding it up. With reinit
+    0.02 (default floor rho0: no tension) its interior loses the excess and the column
+    settles to one particle per site (1.016 measured; 0.97-1.04 asked)."""
+    a, nx, ny = 1.1, 12, 16
+    deck = tmp_path / "in.column"
+    deck.write_text(COLUMN.format(W=nx * a * DX, Hc=ny * a * DX, a=a * DX, m=RHO0 * DX * DX,
+                                  h=H, skin=0.3 * DX, dt=0.1 * H / 10.0))
+    out = tmp_path / "column.dump"
+    run_lmp_cli(deck, dict(rein="dt/min 0" if rein == "none" else rein, steps=3000, out=out),
+                cwd=tmp_path)
+    d = read_dump_sorted(out)
+    # uniform column of height Hc: mean y = Hc / 2 (the floor at y = 0)
+    height = 2.0 * d["y"].mean()
+    packing = len(d["y"]) * DX * DX / (nx * a * DX * height)
+    assert lo <= packing <= hi, f"{rein}: {packing:.3f} particles per lattice site"
+
+
 def test_two_ranks_match_one(tmp_path):
     deck = foam_deck(tmp_path)
     res = []
     for np_ in (1, 2):
         out = tmp_path / f"foam{np_}.dump"
-        run_lmp_cli(deck, dict(procs=f"{np_} 1 1", rein="reinit 0.05", steps=200, out=out),
+        run_lmp_cli(deck, dict(procs=f"{np_} 1 1", rein="reinit 0.05 reinit/floor 0.99", steps=200, out=out),
                     nprocs=np_, cwd=tmp_path)
         res.append(read_dump_sorted(out))
     a, b = res
@@ -160,6 +214,8 @@ def test_two_ranks_match_one(tmp_path):
 @pytest.mark.parametrize("args, word", [
     ("reinit 0", "reinit 0"), ("reinit 1.5", "reinit 1.5"), ("reinit abc", "abc"),
     ("reinit/centroid 0.1", "reinit/centroid needs reinit"),
+    ("reinit/floor 0.99", "reinit/floor needs reinit"),
+    ("reinit 0.1 reinit/floor 1.2", "reinit/floor 1.2"),
     ("reinit 0.1 reinit/centroid 1", "reinit/centroid 1"),
     ("reinit", "reinit needs a value"),
 ])
