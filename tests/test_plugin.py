@@ -6,7 +6,9 @@ import subprocess
 import sphcast
 
 STYLES = ["pair style plugin sphcast", "fix style plugin sphcast/integrate",
-          "fix style plugin sphcast/wall", "fix style plugin sphcast/surface"]
+          "fix style plugin sphcast/wall", "fix style plugin sphcast/surface",
+          "fix style plugin sphcast/inlet", "fix style plugin sphcast/thermal",
+          "compute style plugin sphcast/fill"]
 
 
 def test_plain_lmp_loads_the_plugin_without_plugin_load(tmp_path):
@@ -27,6 +29,7 @@ def test_plain_lmp_loads_the_plugin_without_plugin_load(tmp_path):
 def test_python_module_instance_has_the_styles():
     l = sphcast.lammps()
     for style, name in (("pair", "sphcast"), ("fix", "sphcast/integrate"), ("fix", "sphcast/wall"),
-                        ("fix", "sphcast/surface")):
+                        ("fix", "sphcast/surface"), ("fix", "sphcast/inlet"),
+                        ("fix", "sphcast/thermal"), ("compute", "sphcast/fill")):
         assert l.has_style(style, name)
     l.close()

@@ -128,6 +128,9 @@ def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1
             cand = deck.parent / stl.name
             if cand.exists():
                 vars_["stl"] = str(cand)
+    if "here" in dvars and "here" not in variables:
+        # the deck's folder, for the files it includes (the plate's thermal.lmp)
+        vars_["here"] = str(deck.parent.resolve())
     cmd = lmp_command() + ["-in", str(deck), "-log", str(out / "log.lammps"), "-nocite"]
     for k, v in vars_.items():
         cmd += ["-var", k, str(v)]
