@@ -1,13 +1,10 @@
 """The main job end to end: ``sphcast fill inputs/casting/plate`` at dx = 2 mm on 2 MPI ranks
-(STL -> sphcast mould -> the deck -> pictures), run to t = 1.2 s (the plate about half full;
-the whole fill takes 7-10 min on 2 cores, too long for CI). Checked here: nothing leaks, the
-injected mass is rho0 Q t within one layer all the time, the pour is never held,
-and the free surface in the plate is higher in the middle than at the sides (t3).
-
-NOT checked (they fail at dx = 2 mm, see docs/casting.md): fill time V/Q within 5 % and the
-flattening at t4. The dx = 2 mm runner and ingate, 3-4 particles across, carry the metal
-with a gap at the walls: at plate 60 % (t = 1.42 s) the sprue is full, the pour is held and
-metal overflows the sprue's top."""
+(STL -> sphcast mould -> the deck -> pictures), the whole fill (V/Q + 0.1 s, about 10 min on
+2 cores). Checked here (issue 4's acceptance at dx = 2 mm): nothing leaks, the injected mass
+is rho0 Q t within one layer all the time and rho0 V at the end, the pour is never held, the
+cavity is full (97 % of its lattice sites hold metal) within 5 % of V/Q, the metal packs at
+one particle per lattice site, and the free surface in the plate is higher in the middle than
+at the sides (t3)."""
 
 from __future__ import annotations
 
@@ -27,7 +24,6 @@ from sphcast import plate
 DX = 0.002
 Q = 1.6e-5
 RHO0 = 2371.0
-TEND = 1.2
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +32,8 @@ def plate_run(tmp_path_factory):
     env = dict(os.environ)
     env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
     cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
-           "-o", str(out), "--np", "2", "--quiet", "-var", "dump", "0.02", "-var", "tend", str(TEND)]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=1500)
+           "-o", str(out), "--np", "2", "--quiet", "-var", "dump", "0.02"]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=2400)
     assert p.returncode == 0, p.stderr[-3000:]
     return out, json.loads((out / "summary.json").read_text()), fillmod.read_fill(out), p.stderr
 
@@ -54,17 +50,34 @@ def test_outputs_exist(plate_run):
 
 
 def test_nothing_leaks(plate_run):
+    """No metal leaves the mould, and none goes deeper than the first wall layer. Measured:
+    at most one particle at a time slips into the first layer (past the plane of its
+    centres, dx/2 outside the cavity) and comes back; with reinit this happens in a few of
+    the 118 frames (docs/casting.md). Allowed here: 2 at a time, 0 at the end."""
     out, s, fill, _ = plate_run
-    assert s["max_outside"] == 0
-    assert np.all(fill[:, 5] == 0)
-    # no atom lost: final atom count = wall particles + injected + the inlet's buffer
+    assert s["max_outside"] <= 2
+    assert fill[-1, 5] == 0
+    # no atom lost: final atom count = wall particles + injected (the pour is over, so the
+    # inlet's buffer has joined the metal: it makes no layers beyond the volume)
     nwall = int(next(l.split()[0] for l in (out / "data.plate").read_text().splitlines()
                      if l.endswith(" atoms")))
     m = RHO0 * DX**3
-    buffer = 3 * 25                               # buffer 3 layers of the 5 x 5 patch
-    assert fill[-1, 7] == nwall + round(fill[-1, 6] / m) + buffer
+    assert fill[-1, 7] == nwall + round(fill[-1, 6] / m)
     # and the metal inside the cavity is all the metal injected
     assert fill[-1, 2] == pytest.approx(fill[-1, 6], rel=1e-9)
+    # never deeper than the first wall layer: within dx of the cavity's boxes in every frame
+    # (the sprue's top is open: metal may stand up to 2 dx above it)
+    boxes = [(np.asarray(b.lo) * 1e-3 - DX, np.asarray(b.hi) * 1e-3 + DX) for b in plate.parts()]
+    sprue = plate.parts()[-1]
+    for fr in fillmod.read_frames(out):
+        x = fr["x"]
+        ok = np.zeros(len(x), bool)
+        for lo, hi in boxes:
+            ok |= np.all((x >= lo) & (x <= hi), axis=1)
+        top = np.all((x[:, :2] >= np.asarray(sprue.lo[:2]) * 1e-3) &
+                     (x[:, :2] <= np.asarray(sprue.hi[:2]) * 1e-3), axis=1)
+        ok |= top & (x[:, 2] <= sprue.hi[2] * 1e-3 + 2 * DX)
+        assert ok.all(), x[~ok]
 
 
 def test_injected_mass_is_rho0_q_t(plate_run):
@@ -78,10 +91,18 @@ def test_injected_mass_is_rho0_q_t(plate_run):
     assert np.all(ideal - minj[pour] > -1e-12)
     assert np.all(ideal - minj[pour] < layer * (1 + 1e-9))
     # ... hence within 1 % once 100 layers are in (t > 1.25 s at dx = 2 mm; 0.16 s at 1 mm)
-    assert s["pour_held"] == 0.0                  # the sprue never overflowed
-    assert t[-1] >= TEND - 1e-3
-    # the fill fraction is the metal's volume m/rho over V: within 1 % of the mass's
+    late = pour & (t > 1.25)
+    assert np.all(np.abs(minj[late] / (RHO0 * Q * t[late]) - 1.0) < 0.01)
+    # the sprue never backs up to its top: the pour is held less than 1 % of V/Q (measured:
+    # 0 with reinit/floor 0.99, 0.047 s with floor 1 at the very end)
+    assert s["pour_held"] < 0.01 * v / Q
+    assert t[-1] >= v / Q + 0.09
+    # the whole pour went in: rho0 V within one layer
+    assert abs(minj[-1] - RHO0 * v) < layer * (1 + 1e-9)
+    # the fill fraction is the metal's volume m/rho over V: within 1 % of the mass's, and
+    # it reaches 99 % within 5 % of V/Q
     assert fill[-1, 1] == pytest.approx(fill[-1, 2] / (RHO0 * v), rel=0.01)
+    assert abs(s["fill_time_99"] / (v / Q) - 1.0) < 0.05
 
 
 def test_surface_higher_in_the_middle(plate_run):
@@ -89,19 +110,41 @@ def test_surface_higher_in_the_middle(plate_run):
     t3 = s["instants"][2]
     assert t3["plate_fraction"] >= 0.4, t3
     # t3: metal still enters in the middle: the middle is higher, by more than half a
-    # particle (measured: 2.3 mm with the inlet buffer, 4.5 mm without)
+    # particle (measured: 1.9-2.7 mm with buffer and reinit, 2.3 mm with the buffer alone,
+    # 4.5 mm with neither). The flattening at t4 is not checked: at dx = 2 mm the t4 - t3
+    # difference (+0.4 and -1.1 mm in two runs) is below one particle (docs/casting.md).
     assert t3["middle_minus_sides"] > 0.5 * DX, t3
 
 
-def test_metal_packs_near_the_lattice_density(plate_run):
-    """The metal that has gathered in the runner holds close to one particle per lattice
-    site: fix sphcast/inlet's buffer gives an entering particle its full kernel. Without it
-    (buffer 0) the continuity density keeps a +0.3 rho0 offset from the inlet and the runner
-    packs at 0.53-0.56 (docs/casting.md); with buffer 3 it was 0.80-0.82."""
-    out, _, _, _ = plate_run
-    fr = fillmod.read_frames(out)[-1]
-    x = fr["x"]
-    lo, hi = np.array([0.06, 0.0, 0.0]), np.array([0.10, 0.006, 0.008])
-    n = np.all((x >= lo) & (x <= hi), axis=1).sum()
-    occupancy = n * DX**3 / np.prod(hi - lo)
-    assert occupancy > 0.72, occupancy
+def test_fill_time_is_v_over_q(plate_run):
+    """The cavity is full when 97 % of its 4,509 lattice sites hold metal within 0.75 dx (a
+    disordered packing leaves about 1 % of sites farther from any particle, and the sprue's
+    top layer is the meniscus). That time is V/Q within 5 %. A foam fails here: without
+    fix sphcast/integrate's reinit the metal held 0.85 particles per site, took up 97.8 %
+    of the sites at 2.05 s (0.91 V/Q), and the sprue overflowed (docs/casting.md)."""
+    _, s, _, _ = plate_run
+    oc = s["occupied_curve"]
+    t, occ = np.array(oc["time"]), np.array(oc["occupied"])
+    full = np.flatnonzero(occ >= 0.97)
+    assert len(full), f"never 97 % occupied (final {occ[-1]:.3f})"
+    tfill = t[full[0]]
+    assert abs(tfill / s["ideal_fill_time"] - 1.0) < 0.05, (tfill, s["ideal_fill_time"])
+    # and not before: 90 % of V/Q still leaves sites empty
+    assert np.all(occ[t < 0.9 * s["ideal_fill_time"]] < 0.95)
+
+
+def test_metal_packs_at_the_lattice_density(plate_run):
+    """At the end the metal holds one particle per lattice site: in the plate and in the
+    runner, within 3 %. fix sphcast/inlet's buffer gives an entering particle its full
+    kernel, and fix sphcast/integrate's reinit takes away the excess density of particles
+    that were once at a free surface (docs/casting.md: 0.53-0.61 with neither, 0.80-0.86
+    with the buffer alone)."""
+    out, s, _, _ = plate_run
+    x = fillmod.read_frames(out)[-1]["x"]
+    lo, hi = fillmod.plate_box()
+    for name, (a, b) in {"plate": (lo, hi),
+                         "runner": (np.array([0.06, 0.0, 0.0]), np.array([0.10, 0.006, 0.008]))
+                         }.items():
+        n = np.all((x >= a) & (x <= b), axis=1).sum()
+        packing = n * DX**3 / np.prod(np.asarray(b) - np.asarray(a))
+        assert 0.97 < packing < 1.03, (name, packing)
