@@ -86,6 +86,12 @@ if(SPHCAST_NATIVE)
   target_compile_options(sphcastplugin PRIVATE -march=native)
 endif()
 message(STATUS "sphcast: SPHCAST_NATIVE=${SPHCAST_NATIVE}")
+# Only the base policies in the pair loop (cubic, laminar, Molteni, Adami walls, no shifting,
+# no corrections): the reference build of docs/performance.md's zero-cost check
+option(SPHCAST_BASE_ONLY "Compile pair sphcast with the base policies only (benchmark reference)" OFF)
+if(SPHCAST_BASE_ONLY)
+  target_compile_definitions(sphcastplugin PRIVATE SPHCAST_BASE_ONLY)
+endif()
 set_target_properties(sphcastplugin PROPERTIES PREFIX "")
 
 # Header-only physics (kernels, EOS, terms) behind a C ABI, for tests through ctypes.

@@ -4,13 +4,20 @@
    Weakly compressible SPH after Song et al., Foundry Technology 40(3):249 (2019):
    continuity (eq. 1) into drho, the symmetric pressure term and the laminar (Morris)
    viscous term of the momentum equation (eq. 2), Tait EOS (eq. 3); opt-in Monaghan
-   artificial viscosity and delta-SPH density diffusion (Molteni or Fourtakas).
+   artificial viscosity and delta-SPH density diffusion (Molteni or Fourtakas), kernel
+   gradient correction (kgc) and Monaghan's tensile correction.
    The hot loop is one template instance chosen once per compute() by
-   (dimension, kernel, viscosity, shifting, wall, diffusion, evflag, newton_pair).
+   (dimension, kernel, viscosity, shifting, wall, diffusion, corrections): 2 x 2 x 3 x 2 x 3 x
+   3 x 4 = 864 instances. Unlike STYLE.md's eval<EVFLAG, NEWTON_PAIR>, the two LAMMPS flags
+   are runtime values tested in the sums pass (the same value for every pair, so a perfectly
+   predicted branch): templating them too would multiply the instances by 4 (3456), beyond
+   what CI compiles in its time budget. docs/performance.md measures the base configuration
+   against a build with only the base policies (cmake -DSPHCAST_BASE_ONLY=ON).
 ------------------------------------------------------------------------- */
 
 #include "pair_sphcast.h"
 
+#include "sphcast_group.h"
 #include "sphcast_kernels.h"
 #include "sphcast_parse.h"
 #include "sphcast_physics.h"
@@ -32,6 +39,8 @@
 #include <algorithm>
 #include <cstring>
 
+#include <Eigen/Dense>
+
 // pass 1 of the pair loop with AVX2 loads and an AVX-512VL compress-store when the build targets
 // such a CPU (-march=native on one, see SPHCAST_NATIVE in CMakeLists.txt); same result
 #if defined(__AVX512F__) && defined(__AVX512VL__) && !defined(SPHCAST_NO_INTRINSICS)
@@ -44,6 +53,15 @@
 using namespace LAMMPS_NS;
 using namespace sphcast;
 
+// cmake -DSPHCAST_BASE_ONLY=ON: the dispatch compiles only the base policies (cubic kernel,
+// laminar viscosity, Molteni diffusion, Adami walls, no shifting, no corrections), the
+// reference against which docs/performance.md measures the cost of the compiled-in effects
+#ifdef SPHCAST_BASE_ONLY
+static constexpr bool BASE_ONLY = true;
+#else
+static constexpr bool BASE_ONLY = false;
+#endif
+
 /* ---------------------------------------------------------------------- */
 
 PairSPHCast::PairSPHCast(LAMMPS *lmp) :
@@ -53,6 +71,14 @@ PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     diff_delta(0.0), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
     wall_model(0), wall_noslip(0), wall_approach(0), wallbit(0), gvec(nullptr), have_g(0)
 {
+  kgc_on = tensile_on = 0;
+  tensile_n = 4;
+  tensile_eps = 0.2;
+  tensile_dx = 0.0;
+  kgcm = nullptr;
+  nmax_kgc = 0;
+  kgc_ncorr = 0;
+  comm_stage = COMM_SHIFT;
   glast[0] = glast[1] = glast[2] = 0.0;
   restartinfo = 0;
   single_enable = 0;
@@ -67,6 +93,7 @@ PairSPHCast::PairSPHCast(LAMMPS *lmp) :
 PairSPHCast::~PairSPHCast()
 {
   memory->destroy(gradc);
+  delete[] kgcm;
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -106,6 +133,7 @@ void PairSPHCast::allocate()
 /* ----------------------------------------------------------------------
    pair_style sphcast kernel cubic|wendland [viscosity laminar|artificial ALPHA|none]
                       [gamma G] [pb PB] [diffusion molteni DELTA|fourtakas DELTA|none]
+                      [kgc yes|no] [tensile yes|no|EPS N]
 ------------------------------------------------------------------------- */
 
 void PairSPHCast::settings(int narg, char **arg)
@@ -119,12 +147,15 @@ void PairSPHCast::settings(int narg, char **arg)
   pb = 0.0;
   diff_kind = DIFF_NONE;
   diff_delta = 0.0;
+  kgc_on = tensile_on = 0;
+  tensile_eps = 0.2;
+  tensile_n = 4;
   bool have_kernel = false;
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "kernel" && key != "viscosity" && key != "gamma" && key != "pb" &&
-        key != "diffusion")
+        key != "diffusion" && key != "kgc" && key != "tensile")
       error->all(FLERR, "Pair style sphcast: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Pair style sphcast: keyword {} needs a value", key);
@@ -168,6 +199,29 @@ void PairSPHCast::settings(int narg, char **arg)
                    "Pair style sphcast: unknown diffusion {} (molteni DELTA, fourtakas DELTA or "
                    "none)",
                    val);
+    } else if (key == "kgc") {
+      if (val == "yes") kgc_on = 1;
+      else if (val == "no") kgc_on = 0;
+      else error->all(FLERR, "Pair style sphcast: kgc {} must be yes or no", val);
+    } else if (key == "tensile") {
+      if (val == "yes" || val == "no") {
+        tensile_on = val == "yes";
+        tensile_eps = 0.2;
+        tensile_n = 4;
+      } else if (utils::is_double(val)) {
+        if (iarg + 2 >= narg || !utils::is_integer(arg[iarg + 2]))
+          error->all(FLERR, "Pair style sphcast: tensile {} needs an integer exponent N "
+                     "(tensile yes, no or EPS N)", val);
+        tensile_on = 1;
+        tensile_eps = parse_number(error, "Pair style sphcast", "tensile EPS", arg[iarg + 1]);
+        if (!(tensile_eps > 0.0 && tensile_eps <= 1.0))
+          error->all(FLERR, "Pair style sphcast: tensile EPS {} must be in (0,1]", val);
+        tensile_n = parse_int(error, "Pair style sphcast", "tensile N", arg[iarg + 2]);
+        if (tensile_n < 1 || tensile_n > 16)
+          error->all(FLERR, "Pair style sphcast: tensile N {} must be in 1..16", arg[iarg + 2]);
+        iarg++;
+      } else
+        error->all(FLERR, "Pair style sphcast: tensile {} must be yes, no or EPS N", val);
     } else if (key == "gamma") {
       gamma = parse_number(error, "Pair style sphcast", key, val.c_str());
       if (!(gamma >= 1.0)) error->all(FLERR, "Pair style sphcast: gamma {} must be >= 1", val);
@@ -264,7 +318,12 @@ void PairSPHCast::init_style()
       shift_dx_ptr = (double *) ifix->extract("shift/dx", dim);    // set in the fix's init()
     }
   }
-  comm_reverse = shift_on ? 4 : 0;
+  comm_reverse = std::max(shift_on ? 4 : 0, kgc_on ? 6 : 0);
+  comm_forward = kgc_on ? 6 : 0;
+
+  // tensile: dx of f = W(r)/W(dx), the mean spacing (m/rho0)^(1/d) of all particles now
+  if (tensile_on)
+    tensile_dx = mean_spacing(atom, 1, rho0, domain->dimension, world, h_global / 1.2);
 
   // walls: fix sphcast/wall supplies P_b (as rho_b), normals and the no-slip velocity
   wallfix = nullptr;
@@ -276,6 +335,14 @@ void PairSPHCast::init_style()
     wall_approach = *(int *) ifix->extract("wall/approach", dim);
     wallbit = ifix->groupbit;
   }
+
+  if (BASE_ONLY &&
+      (kernel_kind != KERNEL_CUBIC || visc_kind != VISC_LAMINAR || diff_kind != DIFF_MOLTENI ||
+       shift_on || kgc_on || tensile_on || !wallfix || wall_model == 0))
+    error->all(FLERR, "Pair style sphcast: this plugin was built with SPHCAST_BASE_ONLY, which "
+                      "has only kernel cubic, viscosity laminar, diffusion molteni, fix sphcast/wall "
+                      "adami, "
+                      "no shifting, kgc no and tensile no");
 
   // diffusion fourtakas: g from fix gravity (the last one, as fix sphcast/wall takes it)
   gvec = nullptr;
@@ -384,59 +451,87 @@ void PairSPHCast::compute(int eflag, int vflag)
   else dispatch_kernel<2>();
 }
 
+// With SPHCAST_BASE_ONLY each dispatcher instantiates only its base policy (if constexpr);
+// init_style has refused every other configuration.
 template <int DIM> void PairSPHCast::dispatch_kernel()
 {
-  if (kernel_kind == KERNEL_WENDLAND) dispatch_visc<WendlandC2<DIM>>();
-  else dispatch_visc<CubicSpline<DIM>>();
+  if constexpr (BASE_ONLY) {
+    dispatch_visc<CubicSpline<DIM>>();
+  } else {
+    if (kernel_kind == KERNEL_WENDLAND) {
+      if (kgc_on) kgc_matrices<WendlandC2<DIM>>();
+      dispatch_visc<WendlandC2<DIM>>();
+    } else {
+      if (kgc_on) kgc_matrices<CubicSpline<DIM>>();
+      dispatch_visc<CubicSpline<DIM>>();
+    }
+  }
 }
 
 template <class Kernel> void PairSPHCast::dispatch_visc()
 {
-  if (visc_kind == VISC_LAMINAR) dispatch_shift<Kernel, LaminarViscosity>();
-  else if (visc_kind == VISC_ARTIFICIAL) dispatch_shift<Kernel, ArtificialViscosity>();
-  else dispatch_shift<Kernel, NoViscosity>();
+  if constexpr (BASE_ONLY) {
+    dispatch_shift<Kernel, LaminarViscosity>();
+  } else {
+    if (visc_kind == VISC_LAMINAR) dispatch_shift<Kernel, LaminarViscosity>();
+    else if (visc_kind == VISC_ARTIFICIAL) dispatch_shift<Kernel, ArtificialViscosity>();
+    else dispatch_shift<Kernel, NoViscosity>();
+  }
 }
 
 template <class Kernel, class Visc> void PairSPHCast::dispatch_shift()
 {
-  if (shift_on) {
-    dispatch_wall<Kernel, Visc, FickianShift>();
-    if (force->newton_pair) comm->reverse_comm(this);
-  } else
+  if constexpr (BASE_ONLY) {
     dispatch_wall<Kernel, Visc, NoShift>();
+  } else {
+    if (shift_on) {
+      dispatch_wall<Kernel, Visc, FickianShift>();
+      comm_stage = COMM_SHIFT;
+      if (force->newton_pair) comm->reverse_comm(this);
+    } else
+      dispatch_wall<Kernel, Visc, NoShift>();
+  }
 }
 
 template <class Kernel, class Visc, class Shift> void PairSPHCast::dispatch_wall()
 {
-  if (!wallfix) {
-    dispatch_ev<Kernel, Visc, Shift>(NoWall());
-    return;
-  }
   int dim;
+  if constexpr (!BASE_ONLY) {
+    if (!wallfix) {
+      dispatch_ev<Kernel, Visc, Shift>(NoWall());
+      return;
+    }
+  }
   auto normal = (const double *const *) wallfix->extract("wall/normal", dim);
   auto vtilde = (const double *const *) wallfix->extract("wall/vtilde", dim);
-  if (wall_model == 0) {
-    PaperWall w;
-    w.normal = normal;
-    w.vtilde = vtilde;
-    w.approach = wall_approach != 0;
-    dispatch_ev<Kernel, Visc, Shift>(w);
-  } else {
-    AdamiWall w;
-    w.normal = normal;
-    w.vtilde = vtilde;
-    w.noslip = wall_noslip != 0;
-    dispatch_ev<Kernel, Visc, Shift>(w);
+  if constexpr (!BASE_ONLY) {
+    if (wall_model == 0) {
+      PaperWall w;
+      w.normal = normal;
+      w.vtilde = vtilde;
+      w.approach = wall_approach != 0;
+      dispatch_ev<Kernel, Visc, Shift>(w);
+      return;
+    }
   }
+  AdamiWall w;
+  w.normal = normal;
+  w.vtilde = vtilde;
+  w.noslip = wall_noslip != 0;
+  dispatch_ev<Kernel, Visc, Shift>(w);
 }
 
 template <class Kernel, class Visc, class Shift, class Wall>
 void PairSPHCast::dispatch_ev(const Wall &wall)
 {
-  if (diff_kind == DIFF_MOLTENI) dispatch_ev2<Kernel, Visc, Shift, MolteniDiffusion>(wall);
-  else if (diff_kind == DIFF_FOURTAKAS)
-    dispatch_ev2<Kernel, Visc, Shift, FourtakasDiffusion>(wall);
-  else dispatch_ev2<Kernel, Visc, Shift, NoDiffusion>(wall);
+  if constexpr (BASE_ONLY) {
+    dispatch_corr<Kernel, Visc, Shift, MolteniDiffusion>(wall);
+  } else {
+    if (diff_kind == DIFF_MOLTENI) dispatch_corr<Kernel, Visc, Shift, MolteniDiffusion>(wall);
+    else if (diff_kind == DIFF_FOURTAKAS)
+      dispatch_corr<Kernel, Visc, Shift, FourtakasDiffusion>(wall);
+    else dispatch_corr<Kernel, Visc, Shift, NoDiffusion>(wall);
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -493,16 +588,122 @@ void PairSPHCast::gravity(double *g)
 }
 
 template <class Kernel, class Visc, class Shift, class Diff, class Wall>
-void PairSPHCast::dispatch_ev2(const Wall &wall)
+void PairSPHCast::dispatch_corr(const Wall &wall)
 {
-  const int nt = force->newton_pair ? 1 : 0;
-  if (evflag) {
-    if (nt) eval<Kernel, Visc, Shift, Diff, Wall, 1, 1>(wall);
-    else eval<Kernel, Visc, Shift, Diff, Wall, 1, 0>(wall);
+  using C00 = Corrections<NoKgc, NoTensile>;
+  if constexpr (BASE_ONLY) {
+    eval<Kernel, Visc, Shift, Diff, Wall, C00>(wall);
   } else {
-    if (nt) eval<Kernel, Visc, Shift, Diff, Wall, 0, 1>(wall);
-    else eval<Kernel, Visc, Shift, Diff, Wall, 0, 0>(wall);
+    if (!kgc_on && !tensile_on) eval<Kernel, Visc, Shift, Diff, Wall, C00>(wall);
+    else if (!tensile_on) eval<Kernel, Visc, Shift, Diff, Wall, Corrections<Kgc, NoTensile>>(wall);
+    else if (!kgc_on)
+      eval<Kernel, Visc, Shift, Diff, Wall, Corrections<NoKgc, MonaghanTensile>>(wall);
+    else eval<Kernel, Visc, Shift, Diff, Wall, Corrections<Kgc, MonaghanTensile>>(wall);
   }
+}
+
+/* ----------------------------------------------------------------------
+   kgc pre-pass: M_i = - sum_j V_j F_ij x_ij (x) x_ij over the pairs inside the support
+   (fluid and wall neighbours alike; the ghosts' sums reverse-communicated under newton on),
+   L_i = I + s (M_i^-1 - I) for the owned particles (Eigen: the inverse and the smallest
+   eigenvalue of the 2x2 or 3x3 block, see sphcast_physics.h for s), then L of the ghosts by
+   forward communication.
+------------------------------------------------------------------------- */
+
+template <class Kernel> void PairSPHCast::kgc_matrices()
+{
+  constexpr int DIM = Kernel::dim;
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  if (atom->nmax > nmax_kgc) {
+    delete[] kgcm;
+    nmax_kgc = atom->nmax;
+    kgcm = new KgcMatrix[nmax_kgc];
+  }
+  const int newton = force->newton_pair;
+  const int nclear = newton ? nall : nlocal;
+  for (int k = 0; k < nclear; k++)
+    for (int c = 0; c < 6; c++) kgcm[k].a[c] = 0.0;
+
+  Kernel W;
+  W.set_h(h_global);
+  const double cut2 = 4.0 * h_global * h_global;
+  const Position *const pos = pos_.data();
+  const Particle *const part = part_.data();
+  const int inum = list->inum;
+  const int *ilist = list->ilist;
+  const int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const double xi = pos[i].x[0], yi = pos[i].x[1], zi = pos[i].x[2];
+    const double Vi = part[i].m * part[i].irho;
+    double mi[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double d[3] = {xi - pos[j].x[0], yi - pos[j].x[1], zi - pos[j].x[2]};
+      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (!(rsq < cut2 && rsq > 0.0)) continue;
+      const double mF = -W.F(std::sqrt(rsq));    // -F >= 0
+      const double p[6] = {d[0] * d[0], d[1] * d[1], d[2] * d[2],
+                           d[0] * d[1], d[0] * d[2], d[1] * d[2]};
+      const double wj = part[j].m * part[j].irho * mF, wi = Vi * mF;
+      for (int c = 0; c < 6; c++) mi[c] += wj * p[c];
+      if (newton || j < nlocal)
+        for (int c = 0; c < 6; c++) kgcm[j].a[c] += wi * p[c];
+    }
+    for (int c = 0; c < 6; c++) kgcm[i].a[c] += mi[c];
+  }
+  if (newton) {
+    comm_stage = COMM_KGC;
+    comm->reverse_comm(this);
+  }
+
+  int ncorr = 0;
+  for (int i = 0; i < nlocal; i++) {
+    double *a = kgcm[i].a;
+    double L[3][3] = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}};
+    double s = 0.0;
+    if constexpr (DIM == 2) {
+      Eigen::Matrix2d M;
+      M << a[0], a[3], a[3], a[1];
+      const double lmin = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>()
+                              .computeDirect(M, Eigen::EigenvaluesOnly)
+                              .eigenvalues()
+                              .minCoeff();
+      s = std::min(1.0, std::max(0.0, (lmin - KGC_LMIN0) / (KGC_LMIN1 - KGC_LMIN0)));
+      if (s > 0.0) {
+        const Eigen::Matrix2d Li = M.inverse();
+        for (int r = 0; r < 2; r++)
+          for (int c = 0; c < 2; c++) L[r][c] += s * (Li(r, c) - L[r][c]);
+      }
+    } else {
+      Eigen::Matrix3d M;
+      M << a[0], a[3], a[4], a[3], a[1], a[5], a[4], a[5], a[2];
+      const double lmin = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>()
+                              .computeDirect(M, Eigen::EigenvaluesOnly)
+                              .eigenvalues()
+                              .minCoeff();
+      s = std::min(1.0, std::max(0.0, (lmin - KGC_LMIN0) / (KGC_LMIN1 - KGC_LMIN0)));
+      if (s > 0.0) {
+        const Eigen::Matrix3d Li = M.inverse();
+        for (int r = 0; r < 3; r++)
+          for (int c = 0; c < 3; c++) L[r][c] += s * (Li(r, c) - L[r][c]);
+      }
+    }
+    ncorr += s > 0.0;
+    // symmetric: store the upper triangle
+    a[0] = L[0][0];
+    a[1] = L[1][1];
+    a[2] = L[2][2];
+    a[3] = 0.5 * (L[0][1] + L[1][0]);
+    a[4] = 0.5 * (L[0][2] + L[2][0]);
+    a[5] = 0.5 * (L[1][2] + L[2][1]);
+  }
+  kgc_ncorr = ncorr;
+  comm->forward_comm(this);
 }
 
 /* ----------------------------------------------------------------------
@@ -518,10 +719,13 @@ void PairSPHCast::dispatch_ev2(const Wall &wall)
    belongs in pass 2 as a select on loaded values; one that must write elsewhere in pass 3.
 ------------------------------------------------------------------------- */
 
-template <class Kernel, class Visc, class Shift, class Diff, class Wall, int EVFLAG,
-          int NEWTON_PAIR>
+template <class Kernel, class Visc, class Shift, class Diff, class Wall, class Corr>
 void PairSPHCast::eval(const Wall &wall)
 {
+  using KgcP = typename Corr::KgcPolicy;
+  using TensileP = typename Corr::TensilePolicy;
+  const int NEWTON_PAIR = force->newton_pair;    // runtime flags (see the file's header)
+  const int EVFLAG = evflag;
   double *const f = &atom->f[0][0];    // contiguous nmax x 3
   double *const drho = atom->drho;
   const int nlocal = atom->nlocal;
@@ -536,6 +740,13 @@ void PairSPHCast::eval(const Wall &wall)
   Shift shift;
   Diff diff;
   init_policy(diff);
+  const KgcMatrix *const Lm = kgcm;
+  TensileP tens;
+  if constexpr (TensileP::enabled) {
+    tens.eps = tensile_eps;
+    tens.n = tensile_n;
+    tens.iWdx = 1.0 / W.w(tensile_dx);
+  }
   double **gc = gradc;
   if constexpr (Shift::enabled) {
     shift_dx = shift_dx_ptr ? *shift_dx_ptr : 0.0;
@@ -577,6 +788,10 @@ void PairSPHCast::eval(const Wall &wall)
     const double Pi = pi.P, irhoi = pi.irho, mi = pi.m, pari = pi.vpar;
     const int ti = pi.type;
     const double vi = mi * irhoi;    // volume, shifting
+    [[maybe_unused]] const double *Li = nullptr;
+    [[maybe_unused]] double negPi = 0.0;
+    if constexpr (KgcP::enabled) Li = Lm[i].a;
+    if constexpr (TensileP::enabled) negPi = MonaghanTensile::neg(Pi);
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, drhoi = 0.0;
     double gci[4] = {0.0, 0.0, 0.0, 0.0};
     const int *jlist = firstneigh[i];
@@ -648,7 +863,7 @@ void PairSPHCast::eval(const Wall &wall)
         const double irr = irhoi * pj.irho;
         const double mimj = mi * pj.m;
 
-        if constexpr (Shift::enabled || EVFLAG) {
+        if constexpr (Shift::enabled) {
           dxb[k] = g.dx[0];
           dyb[k] = g.dx[1];
           dzb[k] = g.dx[2];
@@ -691,15 +906,34 @@ void PairSPHCast::eval(const Wall &wall)
           }
         }
 
-        double fp = mimj * pressure_factor(g, Pi, pj.P, irr);    // along x_ij
-        double fv = 0.0;                                           // along v_ij
-        if constexpr (Visc::enabled) visc.add(g, vij, pari, pj.vpar, irhoi, pj.irho, mimj, fp, fv);
-        fxb[k] = fp * g.dx[0] + fv * vij[0];
-        fyb[k] = fp * g.dx[1] + fv * vij[1];
-        fzb[k] = fp * g.dx[2] + fv * vij[2];
-        const double cont = continuity(g, vij);
-        dri[k] = pj.m * cont;
-        drj[k] = mi * cont;
+        double Pti = Pi;    // P_i, plus the tensile correction's artificial pressure
+        if constexpr (TensileP::enabled)
+          Pti += tens.pressure(negPi + MonaghanTensile::neg(pj.P), W.w(g.r));
+        double fp = mimj * pressure_factor(g, Pti, pj.P, irr);    // along x_ij (or L x_ij)
+        double fv = 0.0;                                            // along v_ij
+        if constexpr (!KgcP::enabled) {
+          if constexpr (Visc::enabled)
+            visc.add(g, vij, pari, pj.vpar, irhoi, pj.irho, mimj, fp, fv);
+          fxb[k] = fp * g.dx[0] + fv * vij[0];
+          fyb[k] = fp * g.dx[1] + fv * vij[1];
+          fzb[k] = fp * g.dx[2] + fv * vij[2];
+          const double cont = continuity(g, vij);
+          dri[k] = pj.m * cont;
+          drj[k] = mi * cont;
+        } else {    // kgc: pressure along (L_i + L_j)/2 x_ij, continuity with L_i (L_j for j)
+          double fa = 0.0;    // the viscosity's part along x_ij, uncorrected
+          if constexpr (Visc::enabled)
+            visc.add(g, vij, pari, pj.vpar, irhoi, pj.irho, mimj, fa, fv);
+          double ci[3], cj[3];
+          Kgc::apply(Li, g.dx, ci);
+          Kgc::apply(Lm[j].a, g.dx, cj);
+          const double hp = 0.5 * fp;
+          fxb[k] = hp * (ci[0] + cj[0]) + fa * g.dx[0] + fv * vij[0];
+          fyb[k] = hp * (ci[1] + cj[1]) + fa * g.dx[1] + fv * vij[1];
+          fzb[k] = hp * (ci[2] + cj[2]) + fa * g.dx[2] + fv * vij[2];
+          dri[k] = pj.m * ((vij[0] * ci[0] + vij[1] * ci[1] + vij[2] * ci[2]) * g.F);
+          drj[k] = mi * ((vij[0] * cj[0] + vij[1] * cj[1] + vij[2] * cj[2]) * g.F);
+        }
         if constexpr (Diff::enabled) {    // delta-SPH density diffusion
           const double rhoi = 1.0 / irhoi, rhoj = 1.0 / pj.irho;
           const double gx = diff.gdot(g.dx);    // g . x_ij (fourtakas)
@@ -734,8 +968,9 @@ void PairSPHCast::eval(const Wall &wall)
           f[3 * j + 2] -= fz;
           drho[j] += drj[k];
         }
-        if (EVFLAG)
-          ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, dxb[k], dyb[k], dzb[k]);
+        if (EVFLAG)    // x_ij recomputed (the same bits as pass 2's): no store in pass 2
+          ev_tally_xyz(i, j, nlocal, NEWTON_PAIR, 0.0, 0.0, fx, fy, fz, xi - pos[j].x[0],
+                       yi - pos[j].x[1], zi - pos[j].x[2]);
       }
     }
     f[3 * i] += fxi;
@@ -761,6 +996,7 @@ double PairSPHCast::memory_usage()
   bytes += (double) sizeof(Particle) * part_.capacity();
   bytes += (double) sizeof(Position) * pos_.capacity();
   bytes += 4.0 * sizeof(double) * nmax_gradc;
+  bytes += (double) sizeof(KgcMatrix) * nmax_kgc;
   return bytes;
 }
 
@@ -769,6 +1005,11 @@ double PairSPHCast::memory_usage()
 int PairSPHCast::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
+  if (comm_stage == COMM_KGC) {
+    for (int i = first; i < first + n; i++)
+      for (int k = 0; k < 6; k++) buf[m++] = kgcm[i].a[k];
+    return m;
+  }
   for (int i = first; i < first + n; i++)
     for (int k = 0; k < 4; k++) buf[m++] = gradc[i][k];
   return m;
@@ -777,8 +1018,32 @@ int PairSPHCast::pack_reverse_comm(int n, int first, double *buf)
 void PairSPHCast::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
+  if (comm_stage == COMM_KGC) {
+    for (int i = 0; i < n; i++) {
+      const int j = list[i];
+      for (int k = 0; k < 6; k++) kgcm[j].a[k] += buf[m++];
+    }
+    return;
+  }
   for (int i = 0; i < n; i++) {
     const int j = list[i];
     for (int k = 0; k < 4; k++) gradc[j][k] += buf[m++];
   }
+}
+
+/* kgc: L of the owned particles to their ghosts (L does not change under a periodic shift) */
+
+int PairSPHCast::pack_forward_comm(int n, int *list, double *buf, int, int *)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k < 6; k++) buf[m++] = kgcm[list[i]].a[k];
+  return m;
+}
+
+void PairSPHCast::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int k = 0; k < 6; k++) kgcm[i].a[k] = buf[m++];
 }

@@ -17,6 +17,7 @@ struct ArtificialViscosity;
 struct NoDiffusion;
 struct MolteniDiffusion;
 struct FourtakasDiffusion;
+struct KgcMatrix;
 }    // namespace sphcast
 
 namespace LAMMPS_NS {
@@ -34,6 +35,8 @@ class PairSPHCast : public Pair {
   double memory_usage() override;
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
+  int pack_forward_comm(int, int *, double *, int, int *) override;
+  void unpack_forward_comm(int, int, double *) override;
 
   // per-type fluid properties (ntypes + 1 entries), read by the sphcast fixes
   double *rho0, *c0, *mu, *B;
@@ -54,6 +57,14 @@ class PairSPHCast : public Pair {
   double visc_alpha;    // viscosity artificial ALPHA
   int diff_kind;
   double diff_delta;
+  // corrections (keywords kgc, tensile): a dispatch axis {none, kgc, tensile, both}
+  int kgc_on, tensile_on, tensile_n;
+  double tensile_eps, tensile_dx;
+  sphcast::KgcMatrix *kgcm;    // L per particle, owned + ghost (M while it is summed)
+  int nmax_kgc;
+  int kgc_ncorr;               // owned particles of the last step with L != I (s > 0)
+  enum { COMM_SHIFT = 0, COMM_KGC = 1 };
+  int comm_stage;              // what pack/unpack_reverse_comm move
   double *rho0_B;       // per type rho0 / B (diffusion fourtakas)
   double **hpair;    // h per type pair as given by pair_coeff (checked to be one value)
 
@@ -98,16 +109,18 @@ class PairSPHCast : public Pair {
   void init_policy(sphcast::FourtakasDiffusion &);
   double diffusion_coef();
 
-  template <class Kernel, class Visc, class Shift, class Diff, class Wall, int EVFLAG,
-            int NEWTON_PAIR>
+  // the hot loop; EVFLAG and NEWTON_PAIR are runtime flags (one predicted branch per pair in
+  // the sums pass), not template parameters, which keeps the instance count at 864
+  template <class Kernel, class Visc, class Shift, class Diff, class Wall, class Corr>
   void eval(const Wall &);
+  template <class Kernel> void kgc_matrices();
   template <int DIM> void dispatch_kernel();
   template <class Kernel> void dispatch_visc();
   template <class Kernel, class Visc> void dispatch_shift();
   template <class Kernel, class Visc, class Shift> void dispatch_wall();
   template <class Kernel, class Visc, class Shift, class Wall> void dispatch_ev(const Wall &);
   template <class Kernel, class Visc, class Shift, class Diff, class Wall>
-  void dispatch_ev2(const Wall &);
+  void dispatch_corr(const Wall &);
 };
 
 }    // namespace LAMMPS_NS

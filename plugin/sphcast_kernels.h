@@ -29,6 +29,7 @@ template <int DIM> constexpr double ipow_h(double ih)
 // Each kernel: precompute with h once (set_h), then w(r) and dwdr(r) are branch-light.
 template <int DIM> struct CubicSpline {
   static constexpr const char *name = "cubic";
+  static constexpr int dim = DIM;
   double ih = 0.0, norm = 0.0, dnorm = 0.0;
   void set_h(double h)
   {
@@ -70,6 +71,7 @@ template <int DIM> struct CubicSpline {
 
 template <int DIM> struct WendlandC2 {
   static constexpr const char *name = "wendland";
+  static constexpr int dim = DIM;
   double ih = 0.0, norm = 0.0, dnorm = 0.0;
   void set_h(double h)
   {

@@ -185,6 +185,93 @@ struct FickianShift {
   }
 };
 
+/* Corrections of the fluid-fluid pair terms (opt-in, pair_style keywords kgc and tensile).
+   Two policies, each with a no-op, combined into one dispatch axis (Corrections<K, T>) so that
+   the loop is compiled for {none, kgc, tensile, kgc + tensile}.
+
+   Kernel gradient correction, first-order CSPM (Randles & Libersky 1996, Comput. Methods
+   Appl. Mech. Eng. 139:375; Bonet & Lok 1999, Comput. Methods Appl. Mech. Eng. 180:97):
+     M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij = - sum_j V_j F_ij x_ij (x) x_ij   (symmetric),
+     L_i = M_i^-1,   grad~_i W_ij = L_i grad_i W_ij,
+   so that sum_j V_j (f_j - f_i) grad~_i W_ij = grad f exactly for a linear f on any particle
+   set (V_j = m_j / rho_j). Where the support is truncated (free surface, few neighbours) M_i
+   is ill-conditioned: with lmin its smallest eigenvalue (1 in the bulk, 1/2 at a flat free
+   surface, 1/4 in a corner) the pair uses L_i = I + s (M_i^-1 - I),
+   s = clamp((lmin - KGC_LMIN0) / (KGC_LMIN1 - KGC_LMIN0), 0, 1): the identity in the
+   free-surface row (lmin 0.29-0.61 on a lattice displaced by up to 0.2 dx, h = 1.3 dx, 2D),
+   the full correction in the bulk (lmin 0.81-1.0 there; 0.78-1.0 at 0.25 dx, 0.74 at 0.3 dx),
+   a linear blend between (no jump in the force when a particle crosses the threshold).
+   Applied to the fluid-fluid pairs:
+     continuity   d rho_i/dt += m_j v_ij . L_i grad_i W_ij  (exact div v for a linear v field
+                                                              at uniform density),
+     pressure     dv_i/dt   += - m_j (P_i + P_j)/(rho_i rho_j) (L_i + L_j)/2 grad_i W_ij,
+   the symmetrised form, antisymmetric in i and j: linear momentum is conserved exactly
+   (angular momentum only to the order of L - I: the pair force is no longer along x_ij).
+   Viscosity, diffusion, shifting and the fluid-wall terms use the uncorrected gradient.
+   L is stored as its six components xx yy zz xy xz yz (2D: zz = 1, xz = yz = 0). */
+constexpr double KGC_LMIN0 = 0.55;
+constexpr double KGC_LMIN1 = 0.75;
+struct alignas(64) KgcMatrix {
+  double a[6];    // xx yy zz xy xz yz
+};
+struct NoKgc {
+  static constexpr bool enabled = false;
+};
+struct Kgc {
+  static constexpr bool enabled = true;
+  const KgcMatrix *L = nullptr;    // owned + ghost
+  // out = L d
+  static void apply(const double *L, const double *d, double *out)
+  {
+    out[0] = L[0] * d[0] + L[3] * d[1] + L[4] * d[2];
+    out[1] = L[3] * d[0] + L[1] * d[1] + L[5] * d[2];
+    out[2] = L[4] * d[0] + L[5] * d[1] + L[2] * d[2];
+  }
+};
+
+/* Tensile-instability correction (Monaghan 2000, J. Comput. Phys. 159:290; Gray, Monaghan &
+   Swift 2001, Comput. Methods Appl. Mech. Eng. 190:6641): an artificial pressure added to
+   the pressure term of pairs in tension,
+     dv_i/dt += - m_j R_ij f_ij^n grad_i W_ij,   f_ij = W(r_ij) / W(dx),
+     R_ij = eps (P-_i + P-_j) / (rho_i rho_j),   P- = max(-P, 0),
+   Monaghan's R_a = eps |P_a| / rho_a^2 for P_a < 0 written for this pressure term's
+   (P_i + P_j)/(rho_i rho_j) form; pairs of positive pressure are left alone (R = 0). The
+   short-range repulsion f^n (largest for r < dx) keeps stretched particles from pairing up.
+   eps = 0.2, n = 4 by default (Monaghan 2000); dx the mean particle spacing (m/rho0)^(1/d).
+   Fluid-fluid pairs only (a wall never pulls, see the pair loop). */
+struct NoTensile {
+  static constexpr bool enabled = false;
+};
+struct MonaghanTensile {
+  static constexpr bool enabled = true;
+  double eps = 0.2, iWdx = 1.0;    // 1 / W(dx)
+  int n = 4;
+  static double neg(double P) { return P < 0.0 ? -P : 0.0; }
+  // the artificial pressure eps (P-_i + P-_j) f^n to add to P_i + P_j; w = W(r)
+  double pressure(double negsum, double w) const
+  {
+    const double f = w * iWdx;
+    double fn;
+    if (n == 4) {
+      const double f2 = f * f;
+      fn = f2 * f2;
+    } else {
+      fn = 1.0;
+      double b = f;
+      for (int e = n; e > 0; e >>= 1) {
+        if (e & 1) fn *= b;
+        b *= b;
+      }
+    }
+    return eps * negsum * fn;
+  }
+};
+
+template <class K, class T> struct Corrections {
+  using KgcPolicy = K;
+  using TensilePolicy = T;
+};
+
 /* Fluid-wall pair terms (dummy-particle wall; the wall's P_b comes from fix sphcast/wall).
    Each returns the force on the fluid particle f (the wall gets the opposite) and the
    contribution to d rho_f/dt. Arguments: g the pair's geometry with g.dx = x_f - x_b,

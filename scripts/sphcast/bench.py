@@ -6,6 +6,17 @@ styles so that machine noise hits both alike, and reports the median Pair time p
 (pairs inside the support, counted once) and per particle-step. Writes docs/performance.md.
 
     python -m sphcast.bench [--n 46] [--repeat 5] [--steps 20] [--out docs/performance.md]
+
+With ``--effects`` it measures instead the cost of each opt-in effect of pair sphcast on the
+paper's base configuration (cubic, laminar, molteni 0.1, Adami walls above and below the
+block, no shifting, no corrections): ns per pair of each variant, median of ``--repeat``
+runs interleaved, and the ratio to the base measured in the same session. ``--builds
+full=DIR,base-only=DIR2,...`` names plugin builds (``LAMMPS_PLUGIN_PATH`` of each run);
+the first runs every variant, the others the base only (e.g. a build with
+``-DSPHCAST_BASE_ONLY=ON``: the zero-cost check). It writes its section of docs/performance.md
+between ``<!-- effects -->`` and ``<!-- /effects -->``.
+
+    python -m sphcast.bench --effects --builds full=/tmp/bld,base-only=/tmp/bld-base [--n 40]
 """
 
 from __future__ import annotations
@@ -15,6 +26,7 @@ import os
 import platform
 import re
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -44,6 +56,18 @@ def _pair_time(logfile: str) -> float:
     return float(m[-1])
 
 
+def _pair_cpu(logfile: str) -> tuple[float, float]:
+    """(wall, CPU) seconds of the Pair section of a run with ``timer full`` (CPU = wall x
+    %CPU): on a shared machine the CPU time is the steadier measure."""
+    txt = Path(logfile).read_text()
+    m = re.findall(r"^Pair\s*\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)"
+                   r"\s*\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)", txt, re.M)
+    if not m:
+        raise RuntimeError(f"no Pair timing (timer full) in {logfile}")
+    wall, cpu_pct = float(m[-1][1]), float(m[-1][4])
+    return wall, wall * cpu_pct / 100.0
+
+
 def count_pairs(x: np.ndarray, box: np.ndarray, cut: float) -> int:
     from scipy.spatial import cKDTree
 
@@ -64,6 +88,131 @@ def run_once(style: str, n: int, steps: int, kernel: str, hfac: float, tmp: str)
     return _pair_time(log), natoms, x, box
 
 
+BASE = "viscosity laminar diffusion molteni 0.1"
+# (label, pair_style keywords after the kernel, fix sphcast/integrate shift A)
+EFFECTS = [
+    ("base: cubic, laminar, molteni 0.1, adami walls", BASE, 0),
+    ("kgc yes", BASE + " kgc yes", 0),
+    ("tensile yes (0.2, 4)", BASE + " tensile yes", 0),
+    ("viscosity artificial 0.1 (for laminar)", "viscosity artificial 0.1 diffusion molteni 0.1", 0),
+    ("diffusion fourtakas 0.1 (for molteni)", "viscosity laminar diffusion fourtakas 0.1", 0),
+    ("diffusion none (molteni off)", "viscosity laminar diffusion none", 0),
+    ("shift 6 (fix sphcast/integrate)", BASE, 6),
+]
+
+
+def count_pairs_walls(n: int, cut: float, dx: float = 0.001) -> int:
+    """Pairs inside the support on the deck's lattice with walls (fluid-fluid and fluid-wall;
+    wall-wall pairs are excluded from the list): periodic in x and y, 3 wall layers in z."""
+    from scipy.spatial import cKDTree
+
+    i = (np.arange(n) + 0.5) * dx
+    k = (np.arange(-3, n + 3) + 0.5) * dx
+    X, Y, Z = np.meshgrid(i, i, k, indexing="ij")
+    x = np.column_stack([X.ravel(), Y.ravel(), Z.ravel() + 10 * dx])
+    wall = (x[:, 2] < 10 * dx) | (x[:, 2] > (n + 10) * dx)
+    box = [n * dx, n * dx, (n + 30) * dx]
+    pairs = len(cKDTree(x, boxsize=box).query_pairs(cut * (1 - 1e-12)))
+    xw = x[wall]
+    return pairs - len(cKDTree(xw, boxsize=box).query_pairs(cut * (1 - 1e-12)))
+
+
+def run_cli(plugin_dir: str, n: int, steps: int, popts: str, shiftA: float, tmp: str,
+            tag: str) -> tuple[float, float]:
+    """One run of in.bench_block with walls under the lmp binary and the plugin of
+    ``plugin_dir`` (``timer full``); returns the Pair (wall, CPU) time (s)."""
+    from . import lmp_command, lmp_env
+
+    log = os.path.join(tmp, f"log.{tag}")
+    wrapper = os.path.join(tmp, "in.timer_full")
+    Path(wrapper).write_text(f"timer full\ninclude {find_deck('bench/in.bench_block')}\n")
+    env = lmp_env()
+    env["LAMMPS_PLUGIN_PATH"] = plugin_dir
+    env["SPHCAST_PLUGIN_DIR"] = plugin_dir
+    cmd = lmp_command() + ["-in", wrapper, "-nocite",
+                           "-screen", "none", "-log", log, "-var", "style", "sphcast",
+                           "-var", "kernel", "cubic", "-var", "walls", "adami",
+                           "-var", "n", str(n), "-var", "steps", str(steps),
+                           "-var", "popts", popts, "-var", "shiftA", str(shiftA)]
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if p.returncode != 0:
+        tail = Path(log).read_text()[-2000:] if Path(log).exists() else p.stdout[-2000:]
+        raise RuntimeError(f"bench run {tag} failed:\n{tail}\n{p.stderr[-2000:]}")
+    return _pair_cpu(log)
+
+
+def effects(a) -> int:
+    builds = [b.split("=", 1) for b in a.builds.split(",")] if a.builds else [
+        ("installed", os.environ.get("SPHCAST_PLUGIN_DIR") or "")]
+    cut = 2.0 * 1.2 * 0.001
+    npairs = count_pairs_walls(a.n, cut)
+    nfluid, nwall = a.n**3, 6 * a.n * a.n
+    sel = [int(k) for k in a.variants.split(",")] if a.variants else range(len(EFFECTS))
+    runs = [(EFFECTS[k][0], EFFECTS[k][1], EFFECTS[k][2], builds[0]) for k in sel]
+    runs += [(EFFECTS[0][0], EFFECTS[0][1], 0, b) for b in builds[1:]]
+    times: dict[tuple, list[float]] = {(r[0], r[3][0]): [] for r in runs}    # CPU
+    walls: dict[tuple, list[float]] = {(r[0], r[3][0]): [] for r in runs}
+    with tempfile.TemporaryDirectory() as tmp:
+        for rep in range(a.repeat):
+            order = runs if rep % 2 == 0 else runs[::-1]    # interleaved, both directions
+            for lab, popts, sh, (bname, bdir) in order:
+                w, t = run_cli(bdir, a.n, a.steps, popts, sh, tmp, f"{rep}")
+                times[(lab, bname)].append(t)
+                walls[(lab, bname)].append(w)
+                print(f"repeat {rep + 1}/{a.repeat} [{bname}] {lab:45s} Pair CPU {t:.3f} s "
+                      f"(wall {w:.3f} s)", flush=True)
+    base = statistics.median(times[(EFFECTS[0][0], builds[0][0])])
+    ns = lambda t: t / (a.steps * npairs) * 1e9
+    lines = [
+        f"<!-- {a.section} -->",
+        "",
+        "## Cost of each effect, and of having them compiled in" if a.section == "effects" else
+        "## Zero cost: the base configuration against builds without the effects",
+        "",
+        f"The block of the first table with walls: {nfluid:,} fluid particles (n = {a.n}, periodic in",
+        f"x and y) between 3 layers of Adami dummy particles below and above ({nwall:,} wall",
+        f"particles, `fix sphcast/wall model adami`), cubic kernel, h = 1.2 dx, {npairs:,} pairs",
+        f"inside the support (fluid-fluid and fluid-wall), {a.steps} steps, 1 MPI rank. Each variant",
+        f"is the median of {a.repeat} runs, all variants interleaved (in alternating order) in one",
+        "session; ratios are to the base of the first build in the same session. Time is the CPU",
+        "time of LAMMPS' `Pair` section (`timer full`: wall x %CPU), steadier than its wall time",
+        "on this shared machine (the wall-time median is given too).",
+        "",
+        "| build | variant | median Pair CPU (s) | ns per pair | ratio to base | min-max CPU (s) "
+        "| median Pair wall (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for lab, popts, sh, (bname, bdir) in runs:
+        ts = times[(lab, bname)]
+        med = statistics.median(ts)
+        lines.append(f"| {bname} | {lab} | {med:.3f} | {ns(med):.2f} | {med / base:.3f} | "
+                     f"{min(ts):.3f}-{max(ts):.3f} | {statistics.median(walls[(lab, bname)]):.3f} |")
+    lines += [
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared with other work), measured "
+        f"{time.strftime('%Y-%m-%d %H:%M')}.",
+        "Builds: " + ", ".join(f"{b} = `{d}`" for b, d in builds) + ".",
+        "",
+        f"Made by: `python -m sphcast.bench --effects --builds {a.builds or ''} --n {a.n} "
+        f"--repeat {a.repeat} --steps {a.steps}"
+        + (f" --variants {a.variants} --section {a.section}" if a.variants else "") + "`.",
+        f"<!-- /{a.section} -->",
+    ]
+    out = Path(a.out)
+    old = out.read_text() if out.exists() else ""
+    sec = "\n".join(lines)
+    o, c = f"<!-- {a.section} -->", f"<!-- /{a.section} -->"
+    if o in old and c in old:
+        pre, rest = old.split(o, 1)
+        post = rest.split(c, 1)[1]
+        new = pre + sec + post
+    else:
+        new = old.rstrip("\n") + "\n\n" + sec + "\n"
+    out.write_text(new)
+    print(sec)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=46, help="particles per side (46^3 = 97,336)")
@@ -72,7 +221,17 @@ def main(argv=None) -> int:
     ap.add_argument("--hfac", type=float, default=1.2, help="h/dx (support 2h)")
     ap.add_argument("--kernels", default="wendland,cubic")
     ap.add_argument("--out", default="docs/performance.md")
+    ap.add_argument("--effects", action="store_true",
+                    help="cost of each effect of pair sphcast on the base configuration")
+    ap.add_argument("--variants", default="",
+                    help="indices into EFFECTS (--effects), e.g. 0 for the base alone; default all")
+    ap.add_argument("--section", default="effects",
+                    help="name of the docs section it writes (<!-- NAME --> ... <!-- /NAME -->)")
+    ap.add_argument("--builds", default="",
+                    help="NAME=PLUGIN_DIR,... (--effects): the first runs every variant")
     a = ap.parse_args(argv)
+    if a.effects:
+        return effects(a)
 
     cut = 2.0 * a.hfac * 0.001
     kernels = a.kernels.split(",")
