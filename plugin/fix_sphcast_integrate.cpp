@@ -331,14 +331,13 @@ void FixSPHCastIntegrate::reinit_density()
   const int nall = atom->nlocal + atom->nghost;
   for (int i = 0; i < nall; i++)
     for (int k = 0; k < 5; k++) rsum[i][k] = 0.0;
-  const int dim = domain->dimension;
-  if (dim == 3) {
-    if (kernel_kind == 1) reinit_sums<sphcast::WendlandC2<3>>();
-    else reinit_sums<sphcast::CubicSpline<3>>();
-  } else {
-    if (kernel_kind == 1) reinit_sums<sphcast::WendlandC2<2>>();
-    else reinit_sums<sphcast::CubicSpline<2>>();
-  }
+  double w0;    // W(0), the particle's own term of its kernel sum
+  if (domain->dimension == 3)
+    w0 = kernel_kind == 1 ? reinit_sums<sphcast::WendlandC2<3>>()
+                          : reinit_sums<sphcast::CubicSpline<3>>();
+  else
+    w0 = kernel_kind == 1 ? reinit_sums<sphcast::WendlandC2<2>>()
+                          : reinit_sums<sphcast::CubicSpline<2>>();
   if (force->newton_pair) comm->reverse_comm(this);
 
   double *rho = atom->rho;
@@ -347,20 +346,6 @@ void FixSPHCastIntegrate::reinit_density()
   const int *type = atom->type;
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  double w0;
-  if (dim == 3) {
-    sphcast::CubicSpline<3> c;
-    sphcast::WendlandC2<3> w;
-    c.set_h(h);
-    w.set_h(h);
-    w0 = kernel_kind == 1 ? w.w(0.0) : c.w(0.0);
-  } else {
-    sphcast::CubicSpline<2> c;
-    sphcast::WendlandC2<2> w;
-    c.set_h(h);
-    w.set_h(h);
-    w0 = kernel_kind == 1 ? w.w(0.0) : c.w(0.0);
-  }
   const double ih = 1.0 / h;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
@@ -374,12 +359,13 @@ void FixSPHCastIntegrate::reinit_density()
   }
 }
 
-template <class Kernel> void FixSPHCastIntegrate::reinit_sums()
+// the sums of reinit over the pair style's half list; returns W(0)
+template <class Kernel> double FixSPHCastIntegrate::reinit_sums()
 {
-  NeighList *list = pair->list;
-  if (!list) return;
   Kernel W;
   W.set_h(h);
+  NeighList *list = pair->list;
+  if (!list) return W.w(0.0);
   const double cut2 = 4.0 * h * h;
   double **x = atom->x;
   const double *rmass = atom->rmass;
@@ -418,6 +404,7 @@ template <class Kernel> void FixSPHCastIntegrate::reinit_sums()
       }
     }
   }
+  return W.w(0.0);
 }
 
 /* ----------------------------------------------------------------------

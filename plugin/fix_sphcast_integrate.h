@@ -69,7 +69,7 @@ class FixSPHCastIntegrate : public Fix {
   int nmax_sum;
   double **rsum;    // per owned + ghost atom: kernel sum, W sum, first moment (3)
   void reinit_density();
-  template <class Kernel> void reinit_sums();
+  template <class Kernel> double reinit_sums();
 
   bigint vec_step;
   double vec[3];
