@@ -358,14 +358,16 @@ def choose_instants(fracs: np.ndarray, targets=STRIP_FRACTIONS) -> list[int]:
     return out
 
 
-def analyse(out: Path, dx: float, q: float | None = None, volume: float | None = None) -> dict:
+def analyse(out: Path, dx: float, q: float | None = None, volume: float | None = None,
+            frames=None) -> dict:
     """Fill metrics and the surface profiles at the strip's instants (summary.json)."""
     from .plate import cavity_volume
 
     volume = volume or cavity_volume()
     fill = read_fill(out)
     t, f = fill[:, 0], fill[:, 1]
-    frames = read_frames(out)
+    if frames is None:
+        frames = read_frames(out)
     times = frame_times(out, frames)
     lo, hi = plate_box()
     pf = np.array([plate_fraction(fr["x"], dx, lo, hi) for fr in frames])
@@ -431,8 +433,8 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
     from .plate import cavity_volume, parts
 
     volume = cavity_volume()
-    s = analyse(out, dx, q, volume)
     frames = read_frames(out)
+    s = analyse(out, dx, q, volume, frames)
     times = frame_times(out, frames)
     lo, hi = plate_box()
     pf = np.array([plate_fraction(fr["x"], dx, lo, hi) for fr in frames])
