@@ -328,9 +328,12 @@ void FixSPHCastIntegrate::reinit_density()
     memory->destroy(rsum);
     memory->create(rsum, nmax_sum, 5, "sphcast/integrate:rsum");
   }
+  // only the integrated particles' sums are accumulated (owned and, with newton, ghost)
   const int nall = atom->nlocal + atom->nghost;
+  const int *gmask = atom->mask;
   for (int i = 0; i < nall; i++)
-    for (int k = 0; k < 5; k++) rsum[i][k] = 0.0;
+    if (gmask[i] & groupbit)
+      for (int k = 0; k < 5; k++) rsum[i][k] = 0.0;
   double w0;    // W(0), the particle's own term of its kernel sum
   if (domain->dimension == 3)
     w0 = kernel_kind == 1 ? reinit_sums<sphcast::WendlandC2<3>>()
@@ -670,8 +673,9 @@ void FixSPHCastIntegrate::unpack_forward_comm(int n, int first, double *buf)
 int FixSPHCastIntegrate::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
+  const int *mask = atom->mask;
   for (int i = first; i < first + n; i++)
-    for (int k = 0; k < 5; k++) buf[m++] = rsum[i][k];
+    for (int k = 0; k < 5; k++) buf[m++] = (mask[i] & groupbit) ? rsum[i][k] : 0.0;
   return m;
 }
 

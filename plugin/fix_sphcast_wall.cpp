@@ -11,8 +11,11 @@
    and, for no-slip, the extrapolated wall velocity 2 v_w - v~_b.
 
    The wall-fluid pairs are taken from the pair's half list once per neighbour-list build,
-   so a step costs one pass over those pairs only: wall particles away from the fluid cost
-   nothing.
+   so a step costs one pass over those pairs only. Between builds only the wall particles
+   that have a fluid pair in the list (on this rank or, through the reverse communication,
+   on another) are cleared and updated, and pair sphcast packs its per-particle records only
+   for the fluid and those wall particles (pair_atoms()): a wall particle away from the fluid
+   costs nothing between list builds.
 ------------------------------------------------------------------------- */
 
 #include "fix_sphcast_wall.h"
@@ -51,7 +54,7 @@ enum { COMM_NORMALS = 0, COMM_STATE = 1 };
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
     normal(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
-    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1)
+    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1)
 {
   const std::string cmd = "Fix sphcast/wall";
   if (narg < 4) utils::missing_cmd_args(FLERR, "fix sphcast/wall", error);
@@ -107,7 +110,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "{}: slip no needs model adami (the paper's wall is free-slip)", cmd);
 
   comm_forward = 4;
-  comm_reverse = 5;
+  comm_reverse = 6;
   peratom_flag = 1;    // the normals, for dumps: f_ID[1..3]
   size_peratom_cols = 3;
   peratom_freq = 1;
@@ -210,17 +213,22 @@ void FixSPHCastWall::pre_force(int)
     comm_mode = COMM_NORMALS;
     comm->forward_comm(this, 3);
     list_built = neighbor->lastcall;
+    full_step = 1;
   }
+  if (in_setup) full_step = 1;
   grow_step_arrays();
 
-  // wall velocity: v and vest of wall particles (owned and ghost)
-  double **v = atom->v;
-  double **vest = atom->vest;
-  const int *mask = atom->mask;
-  const int nall = atom->nlocal + atom->nghost;
-  for (int i = 0; i < nall; i++)
-    if (mask[i] & groupbit)
-      for (int k = 0; k < 3; k++) v[i][k] = vest[i][k] = vwall[k];
+  // wall velocity: v and vest of wall particles (owned and ghost). Nothing else changes them
+  // between list builds (the wall is not time-integrated; ghosts are made at the builds).
+  if (full_step) {
+    double **v = atom->v;
+    double **vest = atom->vest;
+    const int *mask = atom->mask;
+    const int nall = atom->nlocal + atom->nghost;
+    for (int i = 0; i < nall; i++)
+      if (mask[i] & groupbit)
+        for (int k = 0; k < 3; k++) v[i][k] = vest[i][k] = vwall[k];
+  }
 
   int dim;
   const int kernel = *(int *) pair->extract("kernel", dim);
@@ -268,14 +276,27 @@ template <class Kernel> void FixSPHCastWall::interpolate()
     have_g = 1;
   }
 
+  // sums[.][5] counts the listed pairs (in support or not): after the reverse communication
+  // of a full step it marks the owned wall particles with a fluid pair on any rank (active_).
+  // Between builds only the entries that can be non-zero are cleared: the walls of this
+  // rank's pairs (needed_, owned or ghost) and the active owned ones.
   const int nclear = newton ? nall : nlocal;
-  for (int i = 0; i < nclear; i++)
-    for (int k = 0; k < 5; k++) sums[i][k] = 0.0;
+  if (full_step) {
+    for (int i = 0; i < nclear; i++)
+      for (int k = 0; k < 6; k++) sums[i][k] = 0.0;
+  } else {
+    for (const int b : needed_)
+      if (b < nclear)
+        for (int k = 0; k < 6; k++) sums[b][k] = 0.0;
+    for (const int b : active_)
+      for (int k = 0; k < 6; k++) sums[b][k] = 0.0;
+  }
 
   const size_t np = pw_.size();
   for (size_t p = 0; p < np; p++) {
     const int b = pw_[p], j = pf_[p];
     if (!newton && b >= nlocal) continue;
+    sums[b][5] += 1.0;
     const double d[3] = {x[b][0] - x[j][0], x[b][1] - x[j][1], x[b][2] - x[j][2]};
     const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     const double w = W.w(r);
@@ -293,7 +314,16 @@ template <class Kernel> void FixSPHCastWall::interpolate()
   }
   if (newton) comm->reverse_comm(this);
 
-  for (int b = 0; b < nlocal; b++) {
+  if (full_step) {
+    active_.clear();
+    for (int b = 0; b < nlocal; b++)
+      if ((mask[b] & groupbit) && sums[b][5] > 0.0) active_.push_back(b);
+  }
+  // a full step sets every owned wall particle (those without a fluid pair to rho0 and v_w,
+  // which they keep until the next build); the steps between, the active ones only
+  const int nupdate = full_step ? nlocal : (int) active_.size();
+  for (int u = 0; u < nupdate; u++) {
+    const int b = full_step ? u : active_[u];
     if (!(mask[b] & groupbit)) continue;
     const int tb = type[b];
     const TaitEOS eos{pair->rho0[tb], pair->B[tb], pair->gamma, pair->pb};
@@ -308,6 +338,7 @@ template <class Kernel> void FixSPHCastWall::interpolate()
       for (int k = 0; k < 3; k++) vtilde[b][k] = vwall[k];
     }
   }
+  full_step = 0;
   comm_mode = COMM_STATE;
   comm->forward_comm(this, 4);
 }
@@ -346,6 +377,18 @@ void FixSPHCastWall::build_pairs()
       }
     }
   }
+  // the wall particles of these pairs, and the atoms whose pair records pair sphcast needs:
+  // every atom outside the wall group and those wall particles, in index order
+  const int nall = atom->nlocal + atom->nghost;
+  mark_.assign(nall, 0);
+  for (const int b : pw_) mark_[b] = 1;
+  needed_.clear();
+  pidx_.clear();
+  for (int i = 0; i < nall; i++) {
+    if (mark_[i]) needed_.push_back(i);
+    if (mark_[i] || !(mask[i] & groupbit)) pidx_.push_back(i);
+  }
+
   int any;
   MPI_Allreduce(&wallwall, &any, 1, MPI_INT, MPI_MAX, world);
   if (any)
@@ -546,7 +589,7 @@ void FixSPHCastWall::grow_step_arrays()
     nmax_step = atom->nmax;
     memory->destroy(sums);
     memory->destroy(vtilde);
-    memory->create(sums, nmax_step, 5, "sphcast/wall:sums");
+    memory->create(sums, nmax_step, 6, "sphcast/wall:sums");
     memory->create(vtilde, nmax_step, 3, "sphcast/wall:vtilde");
     for (int i = 0; i < nmax_step; i++) vtilde[i][0] = vtilde[i][1] = vtilde[i][2] = 0.0;
   }
@@ -616,7 +659,7 @@ int FixSPHCastWall::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++)
-    for (int k = 0; k < 5; k++) buf[m++] = sums[i][k];
+    for (int k = 0; k < 6; k++) buf[m++] = sums[i][k];
   return m;
 }
 
@@ -624,11 +667,27 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
   for (int i = 0; i < n; i++)
-    for (int k = 0; k < 5; k++) sums[list[i]][k] += buf[m++];
+    for (int k = 0; k < 6; k++) sums[list[i]][k] += buf[m++];
 }
 
 double FixSPHCastWall::memory_usage()
 {
-  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_step * 8 * sizeof(double) +
-      (double) (pw_.capacity() + pf_.capacity()) * sizeof(int);
+  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_step * 9 * sizeof(double) +
+      (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() +
+                pidx_.capacity()) *
+      sizeof(int) +
+      (double) mark_.capacity();
+}
+
+/* ----------------------------------------------------------------------
+   the atoms (owned and ghost, index order) whose per-particle records pair sphcast needs
+   this step: all atoms outside the wall group and the wall particles with a fluid pair in
+   its list; nullptr when that list has been rebuilt since (the pair then packs every atom)
+------------------------------------------------------------------------- */
+
+const std::vector<int> *FixSPHCastWall::pair_atoms() const
+{
+  if (list_built < 0 || list_built != neighbor->lastcall) return nullptr;
+  if ((int) mark_.size() != atom->nlocal + atom->nghost) return nullptr;
+  return &pidx_;
 }

@@ -34,6 +34,7 @@ class FixSPHCastWall : public Fix {
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
+  const std::vector<int> *pair_atoms() const;
 
   enum { MODEL_PAPER = 0, MODEL_ADAMI = 1 };
 
@@ -47,7 +48,7 @@ class FixSPHCastWall : public Fix {
 
   double **normal;     // per-atom unit normal into the fluid (owned: migrates; ghosts: comm)
   int nmax_normal;
-  double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3)
+  double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3), listed pairs
   double **vtilde;     // velocity used for the wall in the viscous term (no-slip)
   int nmax_step;
   int normals_ready;
@@ -59,6 +60,11 @@ class FixSPHCastWall : public Fix {
   int have_g, in_setup;
   bigint list_built;
   std::vector<int> pw_, pf_;    // wall-fluid pairs of the pair's half list (wall, fluid)
+  std::vector<int> needed_;     // the wall particles of those pairs (owned and ghost)
+  std::vector<int> active_;     // owned wall particles with a fluid pair on any rank
+  std::vector<int> pidx_;       // atoms pair sphcast packs (see pair_atoms())
+  std::vector<char> mark_;
+  int full_step;                // a build or setup step: clear and set every wall particle
 
   void build_pairs();
   void set_normals();

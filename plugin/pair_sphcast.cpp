@@ -17,6 +17,8 @@
 
 #include "pair_sphcast.h"
 
+#include "fix_sphcast_wall.h"
+
 #include "sphcast_group.h"
 #include "sphcast_kernels.h"
 #include "sphcast_parse.h"
@@ -415,7 +417,7 @@ void PairSPHCast::precompute()
   const int *mask = atom->mask;
   const int wbit = wallfix ? wallbit : 0;
   const double *vpar = visc_kind == VISC_ARTIFICIAL ? c0 : mu;
-  for (int i = 0; i < nall; i++) {
+  auto pack = [&](const int i) {
     const int t = type[i];
     if (!(rho[i] > 0.0))
       error->one(FLERR,
@@ -438,7 +440,15 @@ void PairSPHCast::precompute()
     p.vpar = vpar[t];
     p.kind = (mask[i] & wbit) ? 1 : 0;
     p.type = t;
-  }
+  };
+  // with fix sphcast/wall, only the atoms the list pairs can reach: wall particles without
+  // a fluid pair are never read, so idle walls cost nothing here
+  const std::vector<int> *only = wallfix ? static_cast<FixSPHCastWall *>(wallfix)->pair_atoms()
+                                         : nullptr;
+  if (only)
+    for (const int i : *only) pack(i);
+  else
+    for (int i = 0; i < nall; i++) pack(i);
 }
 
 /* ---------------------------------------------------------------------- */
