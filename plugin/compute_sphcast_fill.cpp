@@ -45,7 +45,7 @@ ComputeSPHCastFill::ComputeSPHCastFill(LAMMPS *lmp, int narg, char **arg) :
     Compute(lmp, narg, arg), vcrit(0.5), arrival_r(0.0), arrival_set(0), region(nullptr),
     speed_region(nullptr),
     wallgroup(-1), wallbit(0), idx_time(-1), idx_flag(-1), h(0.0), rho0(nullptr), kernel(0), list(nullptr),
-    evaluated(-1), nmax(0)
+    pair(nullptr), acc(nullptr), nmax_acc(0), evaluated(-1), nmax(0)
 {
   const std::string cmd = "compute sphcast/fill";
   if (narg < 4) utils::missing_cmd_args(FLERR, cmd, error);
@@ -92,6 +92,7 @@ ComputeSPHCastFill::ComputeSPHCastFill(LAMMPS *lmp, int narg, char **arg) :
   extvector = 0;
   vector = vec;
   peratom_flag = 1;
+  comm_reverse = 2;
   size_peratom_cols = 3;
   for (double &v : vec) v = 0.0;
 
@@ -111,6 +112,7 @@ ComputeSPHCastFill::~ComputeSPHCastFill()
   if (modify && !fix_id.empty() && modify->nfix && modify->get_fix_by_id(fix_id))
     modify->delete_fix(fix_id);
   memory->destroy(array_atom);
+  memory->destroy(acc);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -143,17 +145,12 @@ void ComputeSPHCastFill::init()
       auto rho0 = (double *) pair->extract("rho0", dim);
       arrival_r = 1.5 * mean_spacing(atom, wallbit, rho0, domain->dimension, world, h / 1.2);
     }
-    const double cut = pair->cutforce + neighbor->skin;    // neighbor->init() comes later
+    const double cut = 2.0 * h;    // the pair's list is complete within its cutoff 2 h
     if (arrival_r > cut)
-      error->all(FLERR, "{}: arrival distance {} exceeds the neighbor cutoff {}", cmd, arrival_r,
+      error->all(FLERR, "{}: arrival distance {} exceeds the pair cutoff 2h = {}", cmd, arrival_r,
                  cut);
   }
-  neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_OCCASIONAL);
-}
-
-void ComputeSPHCastFill::init_list(int, NeighList *ptr)
-{
-  list = ptr;
+  this->pair = pair;
 }
 
 /* ----------------------------------------------------------------------
@@ -168,14 +165,22 @@ template <class Kernel> void ComputeSPHCastFill::divergence()
   const int *mask = atom->mask;
   const double *rmass = atom->rmass;
   const double *mass = atom->mass;
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  const int newton = force->newton_pair;
   Kernel W;
   W.set_h(h);
   const double cutsq = 4.0 * h * h;
   const double arrsq = arrival_r * arrival_r;
-  double *at = idx_time >= 0 ? atom->dvector[idx_time] : nullptr;
-  int *af = idx_flag >= 0 ? atom->ivector[idx_flag] : nullptr;
-  const double now = update->atime + (update->ntimestep - update->atimestep) * update->dt;
+  const int *af = idx_flag >= 0 ? atom->ivector[idx_flag] : nullptr;
+  const int wbit = af ? wallbit : 0;
 
+  // acc[i] = {div r, arrived}: owned and, with newton, ghost atoms (reverse communicated)
+  const int nclear = newton ? nall : nlocal;
+  for (int i = 0; i < nclear; i++) acc[i][0] = acc[i][1] = 0.0;
+
+  // the pair style's half list holds every pair within 2 h (the atoms have moved less than
+  // half the skin since it was built); each pair adds to both particles
   const int inum = list->inum;
   const int *ilist = list->ilist;
   const int *numneigh = list->numneigh;
@@ -184,30 +189,48 @@ template <class Kernel> void ComputeSPHCastFill::divergence()
     const int i = ilist[ii];
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
-    if (mask[i] & groupbit) {
-      double div = 0.0;
-      for (int jj = 0; jj < jnum; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
-        const double rsq = dx * dx + dy * dy + dz * dz;
-        if (rsq >= cutsq || rsq == 0.0) continue;
-        const double mj = rmass ? rmass[j] : mass[type[j]];
-        div -= mj / rho[j] * rsq * W.F(std::sqrt(rsq));
-      }
-      array_atom[i][1] = div;
-      array_atom[i][0] = div < surface ? 1.0 : 0.0;
-    } else if (af && (mask[i] & wallbit) && !af[i]) {
-      for (int jj = 0; jj < jnum; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        if (!(mask[j] & groupbit)) continue;
-        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
-        if (dx * dx + dy * dy + dz * dz < arrsq) {
-          af[i] = 1;
-          at[i] = now;
-          break;
-        }
+    const int mi = mask[i];
+    const bool im = mi & groupbit, iw = mi & wbit;
+    if (!im && !iw) continue;
+    const double massi = rmass ? rmass[i] : mass[type[i]];
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const int mj = mask[j];
+      const bool jm = mj & groupbit, jw = mj & wbit;
+      if (!im && !jm) continue;    // wall-wall (or wall-other)
+      const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      if (rsq >= cutsq || rsq == 0.0) continue;
+      const bool jstore = newton || j < nlocal;
+      const double F = W.F(std::sqrt(rsq));
+      if (im) acc[i][0] -= (rmass ? rmass[j] : mass[type[j]]) / rho[j] * rsq * F;
+      if (jm && jstore) acc[j][0] -= massi / rho[i] * rsq * F;
+      if (rsq < arrsq) {
+        if (iw && jm) acc[i][1] = 1.0;
+        if (jw && im && jstore) acc[j][1] = 1.0;
       }
     }
+  }
+  if (newton) comm->reverse_comm(this);
+}
+
+int ComputeSPHCastFill::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    buf[m++] = acc[i][0];
+    buf[m++] = acc[i][1];
+  }
+  return m;
+}
+
+void ComputeSPHCastFill::unpack_reverse_comm(int n, int *list_, double *buf)
+{
+  int m = 0;
+  for (int k = 0; k < n; k++) {
+    const int i = list_[k];
+    acc[i][0] += buf[m++];
+    acc[i][1] = std::max(acc[i][1], buf[m++]);
   }
 }
 
@@ -222,9 +245,13 @@ void ComputeSPHCastFill::evaluate()
     nmax = atom->nmax;
     memory->create(array_atom, nmax, 3, "sphcast/fill:array_atom");
   }
-  for (int i = 0; i < nlocal; i++) array_atom[i][0] = array_atom[i][1] = 0.0;
-
-  neighbor->build_one(list);
+  if (atom->nmax > nmax_acc) {
+    memory->destroy(acc);
+    nmax_acc = atom->nmax;
+    memory->create(acc, nmax_acc, 2, "sphcast/fill:acc");
+  }
+  list = pair->list;
+  if (!list) error->all(FLERR, "compute sphcast/fill: pair sphcast has no neighbour list yet");
   if (domain->dimension == 3) {
     if (kernel == 1) divergence<WendlandC2<3>>();
     else divergence<CubicSpline<3>>();
@@ -240,8 +267,21 @@ void ComputeSPHCastFill::evaluate()
   const int *mask = atom->mask;
   const double *rmass = atom->rmass;
   const double *mass = atom->mass;
-  const double *at = idx_time >= 0 ? atom->dvector[idx_time] : nullptr;
-  const int *af = idx_flag >= 0 ? atom->ivector[idx_flag] : nullptr;
+  double *at = idx_time >= 0 ? atom->dvector[idx_time] : nullptr;
+  int *af = idx_flag >= 0 ? atom->ivector[idx_flag] : nullptr;
+  const double now = update->atime + (update->ntimestep - update->atimestep) * update->dt;
+  for (int i = 0; i < nlocal; i++) {
+    if (mask[i] & groupbit) {
+      array_atom[i][1] = acc[i][0];
+      array_atom[i][0] = acc[i][0] < surface ? 1.0 : 0.0;
+    } else {
+      array_atom[i][0] = array_atom[i][1] = 0.0;
+      if (af && (mask[i] & wallbit) && !af[i] && acc[i][1] > 0.0) {
+        af[i] = 1;
+        at[i] = now;
+      }
+    }
+  }
   if (region) region->prematch();
   if (speed_region) speed_region->prematch();
 
@@ -302,5 +342,5 @@ void ComputeSPHCastFill::compute_peratom()
 
 double ComputeSPHCastFill::memory_usage()
 {
-  return 3.0 * nmax * sizeof(double);
+  return 3.0 * nmax * sizeof(double) + 2.0 * nmax_acc * sizeof(double);
 }

@@ -18,10 +18,11 @@ class ComputeSPHCastFill : public Compute {
   ComputeSPHCastFill(class LAMMPS *, int, char **);
   ~ComputeSPHCastFill() override;
   void init() override;
-  void init_list(int, class NeighList *) override;
   void compute_vector() override;
   void compute_peratom() override;
   double memory_usage() override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
 
   enum { NVEC = 8 };
 
@@ -42,7 +43,10 @@ class ComputeSPHCastFill : public Compute {
   double *rho0;            // per-type rest density of pair sphcast
   int kernel;
 
-  class NeighList *list;
+  class NeighList *list;   // pair sphcast's half list
+  class Pair *pair;
+  double **acc;            // per evaluation: div r, arrived (owned and ghost)
+  int nmax_acc;
   bigint evaluated;        // timestep of the last evaluation
   int nmax;
   double vec[NVEC];

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import expect_error, lmp
+from conftest import expect_error, lmp, read_dump_sorted, run_lmp_cli
 
 DX = 0.001
 RHO0 = 2371.0
@@ -171,6 +171,31 @@ def test_arrival_time_later_and_restart(tmp_path):
     b, _, _ = peratom(l2)
     assert np.array_equal(b[wall, 2], arr)
     l2.close()
+
+
+def test_two_ranks_match_one(tmp_path):
+    """The compute sums over pair sphcast's half list with a reverse communication: div r,
+    the free-surface flags and the arrival times of the moving block (it crosses the cut
+    between the ranks and reaches walls owned by both) are those of one rank."""
+    deck = tmp_path / "in.fill"
+    deck.write_text("\n".join(["processors ${procs}"] + BASE + [
+        f"compute fill metal sphcast/fill {V!r} region cavity wall wall",
+        "fix mv metal move linear 1.0 0 0 units box", "thermo 10", "run 100",
+        "write_dump all custom final.dump id type c_fill[1] c_fill[2] c_fill[3] modify sort id",
+    ]) + "\n")
+    out = {}
+    for n, procs in ((1, "1 1 1"), (2, "2 1 1")):
+        cwd = tmp_path / f"np{n}"
+        cwd.mkdir()
+        run_lmp_cli(deck, dict(procs=procs), nprocs=n, cwd=cwd, timeout=300)
+        out[n] = read_dump_sorted(cwd / "final.dump")
+    a, b = out[1], out[2]
+    assert np.array_equal(a["id"], b["id"])
+    np.testing.assert_allclose(b["c_fill[2]"], a["c_fill[2]"], rtol=0, atol=1e-12)
+    assert np.array_equal(a["c_fill[1]"], b["c_fill[1]"])
+    wall = a["type"] == 2
+    assert (a["c_fill[3]"][wall] > 0).sum() > 10        # walls were reached during the run
+    assert np.array_equal(a["c_fill[3]"], b["c_fill[3]"])
 
 
 ERR = "compute sphcast/fill"
