@@ -125,7 +125,7 @@ def deck_variables(text: str) -> set[str]:
 
 METRIC_BY_DECK = {"in.dambreak": "dambreak", "in.dambreak_stock": "dambreak",
                   "in.taylor_green": "taylor_green", "in.taylor_green_stock": "taylor_green",
-                  "in.hydrostatic": "hydrostatic"}
+                  "in.hydrostatic": "hydrostatic", "in.poiseuille": "poiseuille"}
 
 
 def load_sweep(path: str | Path) -> tuple[str, str, list[Case]]:
@@ -272,11 +272,25 @@ def _hy_metrics(lmp, rank0: bool) -> dict:
     return m
 
 
+def _po_metrics(lmp, rank0: bool) -> dict:
+    from .cases import poiseuille_metrics
+
+    x, v, typ = _gather(lmp, "x", 1, 3), _gather(lmp, "v", 1, 3), _gather(lmp, "type", 0, 1)
+    t = lmp.get_thermo("time")
+    if not rank0:
+        return {}
+    fl = typ == 1
+    m = poiseuille_metrics(x[fl], v[fl], t)
+    m["ref_error"] = m["rms_u"]
+    return m
+
+
 # name: (run after the deck or None, metrics(lmp, rank0), what ref_error is)
 METRICS = {
     "dambreak": (None, _db_metrics, "mean |dT|/T of the surge front against Martin & Moyce"),
     "taylor_green": (_tg_after, _tg_metrics, "|amplitude error| of the vortex at tend"),
     "hydrostatic": (None, _hy_metrics, "RMS pressure error / (rho0 g H)"),
+    "poiseuille": (None, _po_metrics, "RMS |u - u_exact| / u_max of the start-up profile at tend"),
     "none": (None, lambda lmp, rank0: {}, ""),
 }
 

@@ -246,3 +246,59 @@ def hydrostatic_metrics(x: np.ndarray, v: np.ndarray, rho: np.ndarray, typ: np.n
     vmax = float(np.sqrt((v[fl] ** 2).sum(1)).max() / math.sqrt(g * H))
     inside = int(((x[fl, 0] < 0) | (x[fl, 0] > 2.0) | (y[fl] < 0)).sum())
     return {"rms_p": rms, "vmax": vmax, "inside": inside, "n_fluid": int(fl.sum())}
+
+
+# Poiseuille start-up (inputs/poiseuille/in.poiseuille): Morris, Fox & Zhu (1997) section 5.1
+POIS_L, POIS_NU, POIS_F = 1.0e-3, 1.0e-6, 1.0e-4
+POIS_UMAX = POIS_F * POIS_L**2 / (8.0 * POIS_NU)
+
+
+def poiseuille_exact(y: np.ndarray, t: float, L: float = POIS_L, nu: float = POIS_NU,
+                     F: float = POIS_F, nterms: int = 200) -> np.ndarray:
+    """Start-up velocity u(y, t) between plates at y = 0 and y = L, fluid at rest at t = 0,
+    driven by the body force F: the steady parabola minus the decaying odd sine modes."""
+    y = np.asarray(y, dtype=float)
+    u = F / (2.0 * nu) * y * (L - y)
+    for n in range(nterms):
+        k = 2 * n + 1
+        u = u - (4.0 * F * L**2 / (nu * math.pi**3 * k**3) * np.sin(k * math.pi * y / L)
+                 * math.exp(-(k * math.pi) ** 2 * nu * t / L**2))
+    return u
+
+
+def poiseuille_metrics(x: np.ndarray, v: np.ndarray, t: float) -> dict:
+    """Poiseuille start-up scores from the fluid's positions and velocities (n x 3) at time
+    t: RMS and largest |u - u_exact| over the particles, in units of the steady u_max, the
+    mean transverse speed |v_y| / u_max, and the centre speed against the exact one."""
+    ue = poiseuille_exact(x[:, 1], t)
+    du = v[:, 0] - ue
+    off = np.abs(x[:, 1] - 0.5 * POIS_L)
+    mid = off <= off.min() + 1e-9 * POIS_L     # the particle row(s) nearest the centre
+    return {"t": float(t), "rms_u": float(np.sqrt((du**2).mean()) / POIS_UMAX),
+            "max_u": float(np.abs(du).max() / POIS_UMAX),
+            "vy": float(np.abs(v[:, 1]).mean() / POIS_UMAX),
+            "u_centre": float(v[mid, 0].mean() / POIS_UMAX) if mid.any() else float("nan"),
+            "u_centre_exact": float(poiseuille_exact(np.array([0.5 * POIS_L]), t)[0] / POIS_UMAX),
+            "n_fluid": int(len(x))}
+
+
+def poiseuille(N: int = 40, tend: float = 0.1, style: str = "sphcast", **vars) -> dict:
+    """Poiseuille start-up (inputs/poiseuille/in.poiseuille) to ``tend``: the scores of
+    poiseuille_metrics, the wall time, the steps and the profile (y, u) of the fluid."""
+    lmp = make_lammps(["-screen", "none", "-log", "none", "-nocite", "-var", "N", str(N),
+                       "-var", "tend", repr(tend), "-var", "style", style]
+                      + [a for k, v in vars.items() for a in ("-var", k, str(v))])
+    t0 = time.perf_counter()
+    lmp.file(str(find_deck("poiseuille/in.poiseuille")))
+    wall = time.perf_counter() - t0
+    n = lmp.get_natoms()
+    x = np.array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3)
+    v = np.array(lmp.gather_atoms("v", 1, 3)).reshape(n, 3)
+    typ = np.array(lmp.gather_atoms("type", 0, 1))
+    t = lmp.get_thermo("time")
+    steps = int(lmp.get_thermo("step"))
+    lmp.close()
+    fl = typ == 1
+    m = poiseuille_metrics(x[fl], v[fl], t)
+    return {"style": style, "N": N, "wall_s": wall, "steps": steps, "y": x[fl, 1],
+            "u": v[fl, 0], **m, **vars}

@@ -13,6 +13,7 @@ case; and the commands that regenerate it all.
 from __future__ import annotations
 
 import argparse
+import re
 import csv
 import json
 import math
@@ -93,7 +94,11 @@ def halving_cost(pts: list[dict]) -> str:
     tag = f"{a['res']} → {b['res']}: error x{b['err'] / a['err']:.2f} for time x{b['wall'] / a['wall']:.1f}"
     if s >= -1e-3:
         return f"{tag}; finer is not better here"
-    return f"{tag}; halving the error costs x{2 ** (-1 / s):.0f} in time"
+    cost = 2 ** (-1 / s)
+    if b["err"] / a["err"] > 0.9 or cost > 1e4:
+        # the error has levelled off: a rate this slow says refinement alone will not halve it
+        return f"{tag}; the error has levelled off: refining alone will not halve it"
+    return f"{tag}; halving the error costs x{cost:.0f} in time"
 
 
 def choice_rows(ok: list[dict], varying: list[str], res: str | None) -> list[str]:
@@ -280,6 +285,11 @@ def main(argv=None) -> int:
          f"{time.strftime('%Y-%m-%d')}.", ""]
     for sw in sweeps:
         L += section(sw, out, figdir)
+    # a hand-written reading of the tables, between <!-- notes --> and <!-- /notes -->, is kept
+    if out.exists():
+        m = re.search(r"<!-- notes -->.*?<!-- /notes -->", out.read_text(), re.S)
+        if m:
+            L += [m.group(0), ""]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(L))
     print(f"wrote {out}")

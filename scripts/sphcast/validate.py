@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .cases import dambreak, hydrostatic, martin_moyce_front, taylor_green
+from .cases import (POIS_L, POIS_UMAX, dambreak, hydrostatic, martin_moyce_front, poiseuille,
+                    poiseuille_exact, taylor_green)
 
 
 def _fmt(v, nd=3):
@@ -29,7 +30,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dambreak", default="20,40,80", help="a/dx values for the dam break")
     ap.add_argument("--out", default="docs")
-    ap.add_argument("--skip", default="", help="comma list of cases to skip: tg,hydro,dambreak")
+    ap.add_argument("--skip", default="", help="comma list of cases to skip: tg,hydro,dambreak,poiseuille")
     a = ap.parse_args(argv)
     out = Path(a.out)
     fig = out / "figures"
@@ -115,6 +116,36 @@ def main(argv=None) -> int:
         fig_.savefig(fig / "dambreak_front.png", dpi=90)
         plt.close("all")
 
+    if "poiseuille" not in skip:
+        rows = []
+        times = (0.0225, 0.045, 0.1125, 1.0)    # Morris et al. (1997) fig. 2: nu t / L^2
+        setups = [("sphcast, Adami no-slip wall, cubic h = 1.2 dx", "sphcast", {}),
+                  ("sphcast, Adami no-slip wall, Wendland h = 1.5 dx", "sphcast",
+                   dict(kernel="wendland", hfac=1.5)),
+                  ("stock sph/taitwater/morris + sph/stationary, h = 1.2 dx", "stock", {})]
+        fig_, axs = plt.subplots(1, len(setups), figsize=(5 * len(setups), 4), squeeze=False)
+        yy = np.linspace(0.0, POIS_L, 101)
+        for ax, (label, style, kw) in zip(axs[0], setups):
+            for N in (20, 40, 80):
+                for t in times:
+                    r = poiseuille(N, t, style, **kw)
+                    print("poiseuille", label, N, t, r["rms_u"], r["wall_s"], flush=True)
+                    rows.append({"setup": label, "N": N, "tend": t, **{k: r[k] for k in (
+                        "t", "rms_u", "max_u", "u_centre", "u_centre_exact", "wall_s", "steps")}})
+                    if N == 20:    # the run's own end time (the step does not hit t exactly)
+                        ax.plot(r["y"] / POIS_L, r["u"] / POIS_UMAX, ".", ms=4, color="C0",
+                                label=f"{style} N = 20" if t == times[0] else None)
+                        ax.plot(yy / POIS_L, poiseuille_exact(yy, r["t"]) / POIS_UMAX, "k-",
+                                lw=0.8, label="exact (series)" if t == times[0] else None)
+            ax.set_xlabel("y / L")
+            ax.set_ylabel("u / u_max")
+            ax.set_title(f"{label}\nN = 20, t = {', '.join(f'{t:g}' for t in times)} s", fontsize=8)
+            ax.legend(fontsize=7)
+        fig_.tight_layout()
+        fig_.savefig(fig / "poiseuille_profiles.png", dpi=90)
+        plt.close("all")
+        results["poiseuille"] = rows
+
     (out / "validation.json").write_text(json.dumps(results, indent=1))
     write_markdown(results, out / "validation.md")
     return 0
@@ -187,6 +218,29 @@ def write_markdown(res: dict, path: Path) -> None:
               "here: a/dx = 160, the RHEO package.",
               "", "![dam break front](figures/dambreak_front.png)", "",
               "Figure: `python -m sphcast.validate` (docs/figures/dambreak_front.png).", ""]
+    if "poiseuille" in res:
+        L += ["## Poiseuille flow start-up, 2D (Morris, Fox & Zhu 1997)", "",
+              "Deck: `inputs/poiseuille/in.poiseuille`: water (nu = 1e-6 m^2/s) at rest between plates",
+              "L = 1 mm apart, periodic in x, driven from t = 0 by F = 1e-4 m/s^2 (fix addforce);",
+              "u_max = F L^2 / (8 nu) = 1.25e-5 m/s, c0 = 100 u_max, 3 wall layers. Error: RMS and",
+              "largest |u - u_exact| over the fluid particles against the series solution, in units",
+              "of u_max; N particles across the channel.", "",
+              "| setup | N | t (s) | RMS error | max error | u_centre / u_max (exact) | wall time (s) | steps |",
+              "|---|---|---|---|---|---|---|---|"]
+        for r in res["poiseuille"]:
+            L.append(f"| {r['setup']} | {r['N']} | {r['t']:.4g} | {r['rms_u']:.4f} | {r['max_u']:.4f} | "
+                     f"{r['u_centre']:.4f} ({r['u_centre_exact']:.4f}) | {r['wall_s']:.2f} | {r['steps']} |")
+        L += ["", "The Adami wall with `slip no` (the extrapolated wall velocity 2 v_w - v~_b in the",
+              "viscous term) puts the no-slip plane on the wall surface, half a spacing in front of",
+              "the first layer: the start-up profile is within a few tenths of a per cent of u_max",
+              "from N = 20. Stock sph/stationary walls hold their particles at rest with the fluid's",
+              "density, so the no-slip plane sits near the first layer and the channel is effectively",
+              "wider: the error falls only as about 1/N (the accuracy-cost sweep,",
+              "[accuracy-cost.md](accuracy-cost.md), has N = 20-160). The paper's wall is free-slip",
+              "(the metal slides along the mould): in this flow it gives a plug accelerating at F.",
+              "", "![Poiseuille profiles](figures/poiseuille_profiles.png)", "",
+              "Figure: `python -m sphcast.validate --skip tg,hydro,dambreak`",
+              "(docs/figures/poiseuille_profiles.png).", ""]
     path.write_text("\n".join(L) + "\n")
 
 
