@@ -50,7 +50,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
-    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0),
+    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1),
     kernel_kind(0), nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
@@ -68,7 +68,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     const std::string key = arg[iarg];
     if (key != "dt/cfl" && key != "dt/force" && key != "dt/visc" && key != "dt/max" &&
         key != "dt/min" && key != "shift" && key != "reinit" && key != "reinit/centroid" &&
-        key != "reinit/floor")
+        key != "reinit/floor" && key != "reinit/every")
       error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
@@ -104,6 +104,11 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
       reinit_floor = x;
       if (!(x >= 0.5 && x <= 1.0))
         error->all(FLERR, "Fix sphcast/integrate: reinit/floor {} must be in [0.5,1]", val);
+    } else if (key == "reinit/every") {
+      if (!(x >= 1.0 && x <= 1.0e6 && x == std::floor(x)))
+        error->all(FLERR, "Fix sphcast/integrate: reinit/every {} must be a whole number >= 1",
+                   val);
+      reinit_every = (int) x;
     } else if (key == "dt/max") {
       dt_max = x;
       if (!(x > 0.0)) error->all(FLERR, "Fix sphcast/integrate: dt/max {} must be > 0", val);
@@ -118,7 +123,8 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   if (dt_min >= dt_max)
     error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be below dt/max {}", dt_min, dt_max);
   for (int k = 3; k < narg; k += 2)
-    if ((strcmp(arg[k], "reinit/centroid") == 0 || strcmp(arg[k], "reinit/floor") == 0) &&
+    if ((strcmp(arg[k], "reinit/centroid") == 0 || strcmp(arg[k], "reinit/floor") == 0 ||
+         strcmp(arg[k], "reinit/every") == 0) &&
         !reinit_on)
       error->all(FLERR, "Fix sphcast/integrate: {} needs reinit", arg[k]);
   if (!adaptive) {
@@ -301,12 +307,15 @@ void FixSPHCastIntegrate::final_integrate()
     rho[i] = rho_half[i] + dtf * drho[i];
   }
   have_state = 1;
-  if (reinit_on) reinit_density();
+  // every reinit/every steps (counted on the step number, so restarts and any rank count
+  // agree), with the rate of that many steps: 1 - (1 - THETA)^every
+  if (reinit_on && update->ntimestep % reinit_every == 0) reinit_density();
   if (shift_on) shift_positions();
 }
 
 /* ----------------------------------------------------------------------
-   Interior density re-initialisation (opt-in keyword reinit THETA):
+   Interior density re-initialisation (opt-in keyword reinit THETA; with reinit/every N only
+   on steps that are multiples of N, with THETA_N = 1 - (1 - THETA)^N):
      S_i = m_i W(0) + sum_j m_j W_ij       (fluid and wall neighbours within 2h)
      c_i = | sum_j W_ij (x_j - x_i) | / ( h sum_j W_ij )
      rho_i <- rho_i + THETA (max(S_i, F rho0) - rho_i)
@@ -350,6 +359,8 @@ void FixSPHCastIntegrate::reinit_density()
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
   const double ih = 1.0 / h;
+  const double theta =
+      reinit_every == 1 ? reinit_theta : 1.0 - std::pow(1.0 - reinit_theta, reinit_every);
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double *s = rsum[i];
@@ -358,7 +369,7 @@ void FixSPHCastIntegrate::reinit_density()
     if (c >= reinit_eps) continue;
     const double S = (rmass ? rmass[i] : mass[type[i]]) * w0 + s[0];
     const double target = std::max(S, reinit_floor * rho0[type[i]]);
-    if (target < rho[i] || S > rho[i]) rho[i] += reinit_theta * (target - rho[i]);
+    if (target < rho[i] || S > rho[i]) rho[i] += theta * (target - rho[i]);
   }
 }
 

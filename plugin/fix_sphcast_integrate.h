@@ -65,6 +65,7 @@ class FixSPHCastIntegrate : public Fix {
   // interior density re-initialisation (opt-in): rho relaxed towards the kernel sum
   int reinit_on;
   double reinit_theta, reinit_eps, reinit_floor;
+  int reinit_every;
   int kernel_kind;
   int nmax_sum;
   double **rsum;    // per owned + ghost atom: kernel sum, W sum, first moment (3)

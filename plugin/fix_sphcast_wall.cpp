@@ -53,7 +53,7 @@ enum { COMM_NORMALS = 0, COMM_STATE = 1 };
 
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
-    normal(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
+    normal(nullptr), nmax_normal(0), sums(nullptr), fvol(nullptr), fpress(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
     comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1)
 {
   const std::string cmd = "Fix sphcast/wall";
@@ -125,6 +125,8 @@ FixSPHCastWall::~FixSPHCastWall()
   if (modify->get_fix_by_id(id)) atom->delete_callback(id, Atom::GROW);
   memory->destroy(normal);
   memory->destroy(sums);
+  memory->destroy(fvol);
+  memory->destroy(fpress);
   memory->destroy(vtilde);
 }
 
@@ -292,20 +294,27 @@ template <class Kernel> void FixSPHCastWall::interpolate()
       for (int k = 0; k < 6; k++) sums[b][k] = 0.0;
   }
 
+  // volume and pressure of each fluid particle of these pairs, once per step
+  for (const int j : fneeded_) {
+    const int tj = type[j];
+    const TaitEOS eos{pair->rho0[tj], pair->B[tj], pair->gamma, pair->pb};
+    fvol[j] = (rmass ? rmass[j] : mass[tj]) / rho[j];
+    fpress[j] = eos.pressure(rho[j]);
+  }
+
+  const double cut2 = 4.0 * pair->h_global * pair->h_global;
   const size_t np = pw_.size();
   for (size_t p = 0; p < np; p++) {
     const int b = pw_[p], j = pf_[p];
     if (!newton && b >= nlocal) continue;
     sums[b][5] += 1.0;
     const double d[3] = {x[b][0] - x[j][0], x[b][1] - x[j][1], x[b][2] - x[j][2]};
-    const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    const double w = W.w(r);
+    const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    if (r2 >= cut2) continue;    // in the list (skin), outside the support
+    const double w = W.w(std::sqrt(r2));
     if (w == 0.0) continue;
-    const int tj = type[j];
-    const TaitEOS eos{pair->rho0[tj], pair->B[tj], pair->gamma, pair->pb};
-    const double mj = rmass ? rmass[j] : mass[tj];
-    const double Vw = mj / rho[j] * w;
-    const double Pbj = eos.pressure(rho[j]) + rho[j] * (g[0] * d[0] + g[1] * d[1] + g[2] * d[2]);
+    const double Vw = fvol[j] * w;
+    const double Pbj = fpress[j] + rho[j] * (g[0] * d[0] + g[1] * d[1] + g[2] * d[2]);
     sums[b][0] += Vw;
     sums[b][1] += Vw * Pbj;
     sums[b][2] += Vw * vest[j][0];
@@ -380,6 +389,11 @@ void FixSPHCastWall::build_pairs()
   // the wall particles of these pairs, and the atoms whose pair records pair sphcast needs:
   // every atom outside the wall group and those wall particles, in index order
   const int nall = atom->nlocal + atom->nghost;
+  mark_.assign(nall, 0);
+  for (const int j : pf_) mark_[j] = 2;
+  fneeded_.clear();
+  for (int i = 0; i < nall; i++)
+    if (mark_[i] == 2) fneeded_.push_back(i);
   mark_.assign(nall, 0);
   for (const int b : pw_) mark_[b] = 1;
   needed_.clear();
@@ -590,6 +604,10 @@ void FixSPHCastWall::grow_step_arrays()
     memory->destroy(sums);
     memory->destroy(vtilde);
     memory->create(sums, nmax_step, 6, "sphcast/wall:sums");
+    memory->destroy(fvol);
+    memory->destroy(fpress);
+    memory->create(fvol, nmax_step, "sphcast/wall:fvol");
+    memory->create(fpress, nmax_step, "sphcast/wall:fpress");
     memory->create(vtilde, nmax_step, 3, "sphcast/wall:vtilde");
     for (int i = 0; i < nmax_step; i++) vtilde[i][0] = vtilde[i][1] = vtilde[i][2] = 0.0;
   }
@@ -672,8 +690,8 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 
 double FixSPHCastWall::memory_usage()
 {
-  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_step * 9 * sizeof(double) +
-      (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() +
+  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_step * 11 * sizeof(double) +
+      (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() + fneeded_.capacity() +
                 pidx_.capacity()) *
       sizeof(int) +
       (double) mark_.capacity();

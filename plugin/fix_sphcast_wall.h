@@ -49,6 +49,7 @@ class FixSPHCastWall : public Fix {
   double **normal;     // per-atom unit normal into the fluid (owned: migrates; ghosts: comm)
   int nmax_normal;
   double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3), listed pairs
+  double *fvol, *fpress;    // per step: m/rho and P of the fluid particles of the pairs
   double **vtilde;     // velocity used for the wall in the viscous term (no-slip)
   int nmax_step;
   int normals_ready;
@@ -61,6 +62,7 @@ class FixSPHCastWall : public Fix {
   bigint list_built;
   std::vector<int> pw_, pf_;    // wall-fluid pairs of the pair's half list (wall, fluid)
   std::vector<int> needed_;     // the wall particles of those pairs (owned and ghost)
+  std::vector<int> fneeded_;    // the fluid particles of those pairs (owned and ghost)
   std::vector<int> active_;     // owned wall particles with a fluid pair on any rank
   std::vector<int> pidx_;       // atoms pair sphcast packs (see pair_atoms())
   std::vector<char> mark_;

@@ -47,12 +47,12 @@ def kernel_sums(x, box):
     return S, np.linalg.norm(mom, axis=1) / (H * ws)
 
 
-def one_step(extra: str = ""):
+def one_step(extra: str = "", steps: int = 1):
     l = lmp(dict(dim=2, n=N))
     l.file(str(DECK))
     l.command("unfix int")
     l.command(f"fix int all sphcast/integrate {extra}")
-    l.command("run 1")
+    l.command(f"run {steps}")
     x, rho = gather(l, "x", 3), gather(l, "rho", 1)
     l.close()
     return x, rho
@@ -211,7 +211,28 @@ def test_two_ranks_match_one(tmp_path):
     assert np.abs(a["c_prho"] - b["c_prho"]).max() <= 1e-9 * RHO0
 
 
+def test_reinit_every_n_steps_at_the_rate_of_n_steps():
+    """reinit/every N relaxes only on steps that are multiples of N, at 1 - (1 - THETA)^N."""
+    x0, rho0 = one_step(steps=2)
+    # step 1 of 2 with every 2: nothing; step 2: the relaxation at the two-step rate
+    x1, rho1 = one_step("reinit 0.3 reinit/centroid 0.99 reinit/every 2", steps=2)
+    assert np.abs(x1 - x0).max() == 0.0
+    S, _ = kernel_sums(x1, N * DX)
+    want = expected(rho0, S, 1.0 - 0.7**2)
+    assert np.abs(rho1 - want).max() <= 1e-12 * RHO0
+    assert np.abs(rho1 - rho0).max() > 1e-3 * RHO0
+    # a one-step run with every 2 never relaxes; every 1 is the default
+    _, r1 = one_step()
+    _, r2 = one_step("reinit 0.3 reinit/every 2")
+    assert np.array_equal(r1, r2)
+    _, r3 = one_step("reinit 0.3 reinit/every 1")
+    _, r4 = one_step("reinit 0.3")
+    assert np.array_equal(r3, r4) and not np.array_equal(r3, r1)
+
+
 @pytest.mark.parametrize("args, word", [
+    ("reinit 0.1 reinit/every 0", "reinit/every 0"), ("reinit 0.1 reinit/every 2.5", "reinit/every 2.5"),
+    ("reinit/every 10", "reinit/every needs reinit"),
     ("reinit 0", "reinit 0"), ("reinit 1.5", "reinit 1.5"), ("reinit abc", "abc"),
     ("reinit/centroid 0.1", "reinit/centroid needs reinit"),
     ("reinit/floor 0.99", "reinit/floor needs reinit"),
