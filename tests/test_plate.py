@@ -68,19 +68,12 @@ def test_nothing_leaks(plate_run):
     assert fill[-1, 7] == nwall + round(fill[-1, 6] / m)
     # and the metal inside the cavity is all the metal injected
     assert fill[-1, 2] == pytest.approx(fill[-1, 6], rel=1e-9)
-    # never deeper than the first wall layer: within dx of the cavity's boxes in every frame
-    # (the sprue's top is open: metal may stand up to 2 dx above it)
-    boxes = [(np.asarray(b.lo) * 1e-3 - DX, np.asarray(b.hi) * 1e-3 + DX) for b in plate.parts()]
-    sprue = plate.parts()[-1]
-    for fr in fillmod.read_frames(out):
-        x = fr["x"]
-        ok = np.zeros(len(x), bool)
-        for lo, hi in boxes:
-            ok |= np.all((x >= lo) & (x <= hi), axis=1)
-        top = np.all((x[:, :2] >= np.asarray(sprue.lo[:2]) * 1e-3) &
-                     (x[:, :2] <= np.asarray(sprue.hi[:2]) * 1e-3), axis=1)
-        ok |= top & (x[:, 2] <= sprue.hi[2] * 1e-3 + 2 * DX)
-        assert ok.all(), x[~ok]
+    # never deeper than halfway to the second wall layer (dx outside the cavity's faces) in
+    # any frame, and at most 2 at a time past the plane of the first layer's centres
+    # (sphcast.fill.depth_outside; the sprue's top is open up to 2 dx)
+    assert s["frames"] >= 40
+    assert s["max_depth_dx"] <= 1.0, s["max_depth_dx"]
+    assert s["max_past_first_layer"] <= 2, s["max_past_first_layer"]
 
 
 def test_injected_mass_is_rho0_q_t(plate_run):

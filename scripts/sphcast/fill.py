@@ -358,6 +358,26 @@ def choose_instants(fracs: np.ndarray, targets=STRIP_FRACTIONS) -> list[int]:
     return out
 
 
+def depth_outside(x: np.ndarray, open_top: float = 2.0, dx: float = 0.002, **dims) -> np.ndarray:
+    """How far each particle (n x 3, m) lies outside the plate's cavity, the union of its
+    boxes: the distance to the nearest box, 0 inside. The sprue's top is open: above it,
+    within its footprint, up to open_top dx counts as inside."""
+    from .plate import parts
+
+    boxes = parts(**dims)
+    d = np.full(len(x), np.inf)
+    for b in boxes:
+        lo, hi = np.asarray(b.lo) * 1e-3, np.asarray(b.hi) * 1e-3
+        gap = np.maximum(np.maximum(lo - x, x - hi), 0.0)
+        d = np.minimum(d, np.sqrt((gap**2).sum(axis=1)))
+    sprue = boxes[-1]
+    lo, hi = np.asarray(sprue.lo) * 1e-3, np.asarray(sprue.hi) * 1e-3
+    top = np.all((x[:, :2] >= lo[:2]) & (x[:, :2] <= hi[:2]), axis=1)
+    top &= (x[:, 2] >= hi[2]) & (x[:, 2] <= hi[2] + open_top * dx)
+    d[top] = 0.0
+    return d
+
+
 def analyse(out: Path, dx: float, q: float | None = None, volume: float | None = None,
             frames=None) -> dict:
     """Fill metrics and the surface profiles at the strip's instants (summary.json)."""
@@ -385,6 +405,9 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
                          "x": xc.tolist(), "height": hgt.tolist(),
                          "middle_minus_sides": middle_minus_sides(hgt)})
     reached = np.flatnonzero(f >= 0.99)
+    # the wall's first layer of particle centres is dx/2 outside the cavity's faces
+    depths = [depth_outside(fr["x"], dx=dx) / dx for fr in frames]
+    past_first = [int((dd > 0.5 + 1e-6).sum()) for dd in depths]
     sites = cavity_sites(dx)
     occ = np.array([occupied_fraction(fr["x"], sites, dx) for fr in frames])
     full = np.flatnonzero(occ >= 0.99)
@@ -405,6 +428,11 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
         "mass_inside": float(fill[-1, 2]),
         "mass_injected": float(fill[-1, 6]),
         "max_outside": int(fill[:, 5].max()),
+        # per dump frame: metal past the plane of the first wall layer's centres, deepest
+        "max_past_first_layer": int(max(past_first)) if past_first else 0,
+        "frames_past_first_layer": int(sum(1 for n in past_first if n > 0)),
+        "frames": len(frames),
+        "max_depth_dx": float(max((dd.max() for dd in depths if len(dd)), default=0.0)),
         "max_vsurf_plate": float(fill[:, 3].max()),
         "max_frac_fast_plate": float(fill[:, 4].max()),
         "pour_held": float(fill[-1, 8]) if fill.shape[1] > 8 else 0.0,
