@@ -208,14 +208,18 @@ def write_markdown(res: dict, path: Path) -> None:
                          f"{r['penetrated']} | {r['overshoot_dx']:.2f} | {r['wall_s']:.1f} | {r['steps']} |")
         L += ["", "No setup lost a particle or left one past the first wall layer at these resolutions",
               "(without density diffusion, sphcast lost atoms at a/dx = 40 and 80: density noise of",
-              "15-70 %). The sphcast error grows from a/dx = 20 to 80 (the simulated front arrives",
-              "later than the experiment at finer resolution); at 80 sphcast and stock agree, stock",
-              "at twice the wall time. The residual height is compared with M&M Table 6 on the front-",
+              "15-70 %). The sphcast error grows from a/dx = 20 to 80 and 160 (0.6, 1.3, 1.8, 2.3 %;",
+              "the simulated front arrives later than the experiment at finer resolution): issue 3's",
+              "'error not growing under refinement' is not met. At 80 sphcast and stock agree, stock",
+              "at twice the wall time. The a/dx = 160 row (Adami only, 51,200 water particles, no",
+              "particle lost or past the first layer) was run by `sphcast.cases.dambreak(160,",
+              "wall='adami')` in session 4 with other work on the machine, and added to",
+              "validation.json by hand; stock and the other walls were not run at 160. The residual height is compared with M&M Table 6 on the front-",
               "aligned clock (tau = T/sqrt 2), from the fluid in the strip 0 < x < dx at the back wall;",
               "the dynamic boundary particles (sph/stationary rows) hold the fluid more than dx off",
               "the wall, so their strip is nearly empty and those height errors mean nothing (a wider",
               "strip is the next step). 'n/a' where a run predates that output. Not yet",
-              "here: a/dx = 160, the RHEO package.",
+              "here: the RHEO package.",
               "", "![dam break front](figures/dambreak_front.png)", "",
               "Figure: `python -m sphcast.validate` (docs/figures/dambreak_front.png).", ""]
     if "poiseuille" in res:
