@@ -390,17 +390,15 @@ void FixSPHCastWall::build_pairs()
   // every atom outside the wall group and those wall particles, in index order
   const int nall = atom->nlocal + atom->nghost;
   mark_.assign(nall, 0);
-  for (const int j : pf_) mark_[j] = 2;
-  fneeded_.clear();
-  for (int i = 0; i < nall; i++)
-    if (mark_[i] == 2) fneeded_.push_back(i);
-  mark_.assign(nall, 0);
-  for (const int b : pw_) mark_[b] = 1;
+  for (const int b : pw_) mark_[b] |= 1;    // a wall particle of a pair
+  for (const int j : pf_) mark_[j] |= 2;    // a fluid particle of a pair
   needed_.clear();
+  fneeded_.clear();
   pidx_.clear();
   for (int i = 0; i < nall; i++) {
-    if (mark_[i]) needed_.push_back(i);
-    if (mark_[i] || !(mask[i] & groupbit)) pidx_.push_back(i);
+    if (mark_[i] & 1) needed_.push_back(i);
+    if (mark_[i] & 2) fneeded_.push_back(i);
+    if ((mark_[i] & 1) || !(mask[i] & groupbit)) pidx_.push_back(i);
   }
 
   int any;

@@ -221,11 +221,9 @@ def _var(lmp, name: str, default=None) -> str | None:
 
 
 def _gather(lmp, name: str, kind: int, count: int):
-    import numpy as np
+    from .cases import gather
 
-    n = lmp.get_natoms()
-    a = np.array(lmp.gather_atoms(name, kind, count))
-    return a.reshape(n, count) if count > 1 else a
+    return gather(lmp, name, kind, count)
 
 
 def _tg_after(lmp) -> None:

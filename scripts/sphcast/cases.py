@@ -15,6 +15,21 @@ from . import lammps as make_lammps
 from .bench import find_deck
 
 
+def lmp_args(**vars) -> list[str]:
+    """Command-line arguments of a quiet LAMMPS instance with the deck variables ``vars``."""
+    args = ["-screen", "none", "-log", "none", "-nocite"]
+    for k, v in vars.items():
+        args += ["-var", k, str(v)]
+    return args
+
+
+def gather(lmp, name: str, kind: int, count: int) -> np.ndarray:
+    """A per-atom property of every atom, in ID order (n x count, or n for count 1)."""
+    n = lmp.get_natoms()
+    a = np.array(lmp.gather_atoms(name, kind, count))
+    return a.reshape(n, count) if count > 1 else a
+
+
 def taylor_green(style: str = "sphcast", N: int = 100, tend: float = 1.0, chunk: int = 50,
                  **vars) -> dict:
     """2D Taylor-Green vortex (Re = 100, U = 1, c0 = 10) to ``tend``.
@@ -28,10 +43,7 @@ def taylor_green(style: str = "sphcast", N: int = 100, tend: float = 1.0, chunk:
     reached, plus wall time and step count.
     """
     deck = "taylor_green/in.taylor_green" + ("_stock" if style == "stock" else "")
-    args = ["-screen", "none", "-log", "none", "-nocite", "-var", "N", str(N)]
-    for k, v in vars.items():
-        args += ["-var", k, str(v)]
-    lmp = make_lammps(args)
+    lmp = make_lammps(lmp_args(N=N, **vars))
     lmp.file(str(find_deck(deck)))
     t0 = time.perf_counter()
     while lmp.get_thermo("time") < tend - 1e-12:
@@ -39,9 +51,7 @@ def taylor_green(style: str = "sphcast", N: int = 100, tend: float = 1.0, chunk:
     wall = time.perf_counter() - t0
     t = lmp.get_thermo("time")
     steps = int(lmp.get_thermo("step"))
-    n = lmp.get_natoms()
-    x = np.array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3)
-    v = np.array(lmp.gather_atoms("v", 1, 3)).reshape(n, 3)
+    x, v = gather(lmp, "x", 1, 3), gather(lmp, "v", 1, 3)
     lmp.close()
     X, Y = x[:, 0], x[:, 1]
     ue = -np.cos(2 * np.pi * X) * np.sin(2 * np.pi * Y)
@@ -119,17 +129,11 @@ def dambreak(ndx: int = 20, Tend: float = 3.4, style: str = "sphcast", **vars) -
 
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "db")
-        args = ["-screen", "none", "-log", "none", "-nocite", "-var", "ndx", str(ndx),
-                "-var", "Tend", str(Tend), "-var", "out", out]
-        for k, v in vars.items():
-            args += ["-var", k, str(v)]
-        lmp = make_lammps(args)
+        lmp = make_lammps(lmp_args(ndx=ndx, Tend=Tend, out=out, **vars))
         t0 = time.perf_counter()
         lmp.file(str(find_deck("dambreak/in.dambreak" + ("_stock" if style == "stock" else ""))))
         wall = time.perf_counter() - t0
-        n = lmp.get_natoms()
-        x = np.array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3)
-        typ = np.array(lmp.gather_atoms("type", 0, 1))
+        x, typ = gather(lmp, "x", 1, 3), gather(lmp, "type", 0, 1)
         a = 0.05715
         dx = a / ndx
         nwater = int((typ == 1).sum())
@@ -161,19 +165,12 @@ def hydrostatic(model: str = "adami", dim: int = 2, ndx: int = 45, tend: float =
     rho0 g (H - y) over the fluid deeper than 3 dx below the surface, in units of rho0 g H;
     max speed in units of sqrt(g H); fluid particles inside the walls (beyond the wall
     surface at x = 0, x = 2, y = 0)."""
-    args = ["-screen", "none", "-log", "none", "-nocite", "-var", "model", model,
-            "-var", "dim", str(dim), "-var", "ndx", str(ndx), "-var", "tend", str(tend)]
-    for k, v in vars.items():
-        args += ["-var", k, str(v)]
-    lmp = make_lammps(args)
+    lmp = make_lammps(lmp_args(model=model, dim=dim, ndx=ndx, tend=tend, **vars))
     t0 = time.perf_counter()
     lmp.file(str(find_deck("hydrostatic/in.hydrostatic")))
     wall = time.perf_counter() - t0
-    n = lmp.get_natoms()
-    x = np.array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3)
-    v = np.array(lmp.gather_atoms("v", 1, 3)).reshape(n, 3)
-    rho = np.array(lmp.gather_atoms("rho", 1, 1))
-    typ = np.array(lmp.gather_atoms("type", 0, 1))
+    x, v = gather(lmp, "x", 1, 3), gather(lmp, "v", 1, 3)
+    rho, typ = gather(lmp, "rho", 1, 1), gather(lmp, "type", 0, 1)
     lmp.close()
     H, g, rho0 = 0.9, 1.0, 1.0
     c0 = 10.0 * math.sqrt(g * H)
@@ -285,16 +282,11 @@ def poiseuille_metrics(x: np.ndarray, v: np.ndarray, t: float) -> dict:
 def poiseuille(N: int = 40, tend: float = 0.1, style: str = "sphcast", **vars) -> dict:
     """Poiseuille start-up (inputs/poiseuille/in.poiseuille) to ``tend``: the scores of
     poiseuille_metrics, the wall time, the steps and the profile (y, u) of the fluid."""
-    lmp = make_lammps(["-screen", "none", "-log", "none", "-nocite", "-var", "N", str(N),
-                       "-var", "tend", repr(tend), "-var", "style", style]
-                      + [a for k, v in vars.items() for a in ("-var", k, str(v))])
+    lmp = make_lammps(lmp_args(N=N, tend=repr(tend), style=style, **vars))
     t0 = time.perf_counter()
     lmp.file(str(find_deck("poiseuille/in.poiseuille")))
     wall = time.perf_counter() - t0
-    n = lmp.get_natoms()
-    x = np.array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3)
-    v = np.array(lmp.gather_atoms("v", 1, 3)).reshape(n, 3)
-    typ = np.array(lmp.gather_atoms("type", 0, 1))
+    x, v, typ = gather(lmp, "x", 1, 3), gather(lmp, "v", 1, 3), gather(lmp, "type", 0, 1)
     t = lmp.get_thermo("time")
     steps = int(lmp.get_thermo("step"))
     lmp.close()

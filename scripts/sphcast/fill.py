@@ -358,7 +358,7 @@ def choose_instants(fracs: np.ndarray, targets=STRIP_FRACTIONS) -> list[int]:
     return out
 
 
-def depth_outside(x: np.ndarray, open_top: float = 2.0, dx: float = 0.002, **dims) -> np.ndarray:
+def depth_outside(x: np.ndarray, dx: float, open_top: float = 2.0, **dims) -> np.ndarray:
     """How far each particle (n x 3, m) lies outside the plate's cavity, the union of its
     boxes: the distance to the nearest box, 0 inside. The sprue's top is open: above it,
     within its footprint, up to open_top dx counts as inside."""
@@ -406,7 +406,7 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
                          "middle_minus_sides": middle_minus_sides(hgt)})
     reached = np.flatnonzero(f >= 0.99)
     # the wall's first layer of particle centres is dx/2 outside the cavity's faces
-    depths = [depth_outside(fr["x"], dx=dx) / dx for fr in frames]
+    depths = [depth_outside(fr["x"], dx) / dx for fr in frames]
     past_first = [int((dd > 0.5 + 1e-6).sum()) for dd in depths]
     sites = cavity_sites(dx)
     occ = np.array([occupied_fraction(fr["x"], sites, dx) for fr in frames])

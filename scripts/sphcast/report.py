@@ -13,10 +13,10 @@ case; and the commands that regenerate it all.
 from __future__ import annotations
 
 import argparse
-import re
 import csv
 import json
 import math
+import re
 import shlex
 import sys
 import time
