@@ -459,10 +459,12 @@ def run_worker(case_dir: str | Path) -> int:
     case_dir = Path(case_dir).resolve()
     os.chdir(case_dir)
     spec = json.loads((case_dir / "case.json").read_text())
+    # the launcher's word for the rank until LAMMPS is up; then MPI's own (world_rank)
     rank0 = _rank() == 0
+    print(f"sphcast batch worker: pid {os.getpid()}, launcher rank {_rank()}", flush=True)
     attempt = 1
+    af = case_dir / "attempts"
     if rank0:
-        af = case_dir / "attempts"
         attempt = (int(af.read_text()) if af.exists() else 0) + 1
         write_atomic(af, f"{attempt}\n")
     after, score, ref_kind = METRICS[spec["metric"]]
@@ -481,6 +483,15 @@ def run_worker(case_dir: str | Path) -> int:
         from . import lammps as make_lammps
 
         lmp = make_lammps(args)
+        me, nprocs = lmp.extract_setting("world_rank"), lmp.extract_setting("world_size")
+        if (me == 0) != rank0:
+            print(f"sphcast batch worker: launcher rank {_rank()} is MPI rank {me} of "
+                  f"{nprocs}", flush=True)
+            rank0 = me == 0
+            if rank0:
+                attempt = (int(af.read_text()) if af.exists() else 0) + 1
+                write_atomic(af, f"{attempt}\n")
+                m["attempt"] = attempt
         t0 = time.perf_counter()
         lmp.file(spec["deck_path"])
         if after is not None:
@@ -670,7 +681,7 @@ def _prepare(case_dir: Path, c: Case) -> None:
     """A fresh case folder (an interrupted attempt's files go; the attempt count stays)."""
     if case_dir.exists():
         for p in case_dir.iterdir():
-            if p.name == "attempts":
+            if p.name == "attempts" or p.name.startswith("worker.out."):
                 continue
             if p.is_dir() and not p.is_symlink():
                 shutil.rmtree(p)
@@ -753,6 +764,7 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
 
     running: dict[str, tuple[subprocess.Popen, Case, float, object]] = {}
     queue = list(todo)
+    relaunched: set[str] = set()
 
     def finish(c: Case, p: subprocess.Popen, status_if_missing: str, why: str) -> None:
         d = cdir / c.slug
@@ -825,6 +837,19 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
                     fout.close()
                     del running[slug]
                     prog.running = len(running)
+                    if (rc == 0 and slug not in relaunched
+                            and not (cdir / slug / "metrics.json").exists()):
+                        # a clean exit that scored nothing (once seen under mpirun in CI,
+                        # with an empty worker.out): launch it once more before calling it
+                        # an error; worker.out of the first try is kept beside it
+                        relaunched.add(slug)
+                        wo = cdir / slug / "worker.out"
+                        if wo.exists():
+                            os.replace(wo, cdir / slug / "worker.out.1")
+                        queue.insert(0, c)
+                        prog.event(f"again  {slug}: worker exited with code 0 without "
+                                   "metrics; relaunched once")
+                        continue
                     finish(c, p, "error", f"worker exited with code {rc} without metrics")
     except KeyboardInterrupt:
         for p, c, t0, fout in running.values():
