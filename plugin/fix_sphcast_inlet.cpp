@@ -485,7 +485,9 @@ bigint FixSPHCastInlet::create(bigint kfirst, bigint klast, double t, int asbuff
   // clear of the ghost slots that the new atoms overwrite.
   atom->nghost = 0;
   const int nlocal_old = atom->nlocal;
-  const bigint natoms_old = atom->natoms;
+  bigint natoms_old = 0, nlocal_b = nlocal_old;
+  MPI_Allreduce(&nlocal_b, &natoms_old, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+
   const int rc = lammps_create_atoms(lmp, (int) ntotal, nullptr, types.data(), xs.data(),
                                      vs.data(), nullptr, 0);
   if (rc < 0)

@@ -16,6 +16,17 @@
    on another) are cleared and updated, and pair sphcast packs its per-particle records only
    for the fluid and those wall particles (pair_atoms()): a wall particle away from the fluid
    costs nothing between list builds.
+
+   `guard yes|F` (off by default): a last-resort kinematic guard. Before the forces, each
+   fluid particle f is compared with the wall particles b within 0.75 dx of it: when it lies
+   below the plane through x_b normal to n_b, s = (x_f - x_b).n_b < F dx, for every one of
+   them (yes: F = 0, the plane of the first layer's centres, what the stability suite calls
+   "inside a wall"; requiring all of them spares a particle beside a convex edge, whose wall
+   particles face two ways), f is put back onto the nearest one's plane and the normal
+   component of its velocity (v and vest) into the wall is removed; the ghosts then take
+   the new values (a forward communication, only on a step with a correction). Pairs held
+   on another rank reach the fluid particle's owner by a reverse communication. f_ID[1]
+   counts the corrections since the fix was defined (all ranks).
 ------------------------------------------------------------------------- */
 
 #include "fix_sphcast_wall.h"
@@ -48,13 +59,15 @@ using namespace FixConst;
 using namespace sphcast;
 
 enum { COMM_NORMALS = 0, COMM_STATE = 1 };
+enum { REV_SUMS = 0, REV_GUARD = 1 };
 
 /* ---------------------------------------------------------------------- */
 
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
     normal(nullptr), nmax_normal(0), sums(nullptr), fvol(nullptr), fpress(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
-    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1)
+    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
+    guard(0), guard_frac(0.0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS)
 {
   const std::string cmd = "Fix sphcast/wall";
   if (narg < 4) utils::missing_cmd_args(FLERR, "fix sphcast/wall", error);
@@ -73,7 +86,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "model" && key != "slip" && key != "normals" && key != "velocity" &&
-        key != "continuity")
+        key != "continuity" && key != "guard")
       error->all(FLERR, "{}: unknown keyword {}", cmd, key);
     const int need = key == "velocity" ? 3 : 1;
     if (iarg + need >= narg) error->all(FLERR, "{}: keyword {} needs {} value(s)", cmd, key, need);
@@ -96,6 +109,18 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
         normals_auto = 0;
         normals_name = utils::strmatch(val, "^d2_") ? val.substr(3) : val;
       }
+    } else if (key == "guard") {
+      if (val == "no") guard = 0;
+      else if (val == "yes") {
+        guard = 1;
+        guard_frac = 0.0;
+      } else {
+        guard = 1;
+        guard_frac = parse_number(error, cmd, key, val.c_str());
+        if (guard_frac < 0.0 || guard_frac > 0.5)
+          error->all(FLERR, "{}: guard {} must be no, yes or a fraction of the spacing in "
+                            "[0, 0.5]", cmd, val);
+      }
     } else if (key == "velocity") {
       for (int k = 0; k < 3; k++) vwall[k] = parse_number(error, cmd, key, arg[iarg + 1 + k]);
       moving = (vwall[0] != 0.0 || vwall[1] != 0.0 || vwall[2] != 0.0);
@@ -110,7 +135,11 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "{}: slip no needs model adami (the paper's wall is free-slip)", cmd);
 
   comm_forward = 4;
-  comm_reverse = 6;
+  comm_reverse = 7;
+  vector_flag = 1;    // f_ID[1]: guard corrections so far
+  size_vector = 1;
+  extvector = 0;
+  global_freq = 1;
   peratom_flag = 1;    // the normals, for dumps: f_ID[1..3]
   size_peratom_cols = 3;
   peratom_freq = 1;
@@ -128,6 +157,7 @@ FixSPHCastWall::~FixSPHCastWall()
   memory->destroy(fvol);
   memory->destroy(fpress);
   memory->destroy(vtilde);
+  memory->destroy(guardbuf);
 }
 
 int FixSPHCastWall::setmask()
@@ -184,6 +214,7 @@ void FixSPHCastWall::setup_pre_force(int vflag)
 {
   if (!normals_ready) {
     set_normals();
+    if (guard) set_surface();
     normals_ready = 1;
   }
   list_built = -1;
@@ -213,12 +244,13 @@ void FixSPHCastWall::pre_force(int)
   if (neighbor->lastcall != list_built) {
     build_pairs();
     comm_mode = COMM_NORMALS;
-    comm->forward_comm(this, 3);
+    comm->forward_comm(this, 4);
     list_built = neighbor->lastcall;
     full_step = 1;
   }
   if (in_setup) full_step = 1;
   grow_step_arrays();
+  if (guard && !in_setup) guard_step();
 
   // wall velocity: v and vest of wall particles (owned and ghost). Nothing else changes them
   // between list builds (the wall is not time-integrated; ghosts are made at the builds).
@@ -353,6 +385,85 @@ template <class Kernel> void FixSPHCastWall::interpolate()
 }
 
 /* ----------------------------------------------------------------------
+   guard: a fluid particle past the plane of its nearest wall particle goes back onto it
+------------------------------------------------------------------------- */
+
+void FixSPHCastWall::guard_step()
+{
+  double **x = atom->x;
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  const int newton = force->newton_pair;
+  if (atom->nmax > nmax_guard) {
+    memory->destroy(guardbuf);
+    nmax_guard = atom->nmax;
+    memory->create(guardbuf, nmax_guard, 7, "sphcast/wall:guard");
+  }
+  // per fluid particle (owned; ghosts too with newton, for the reverse communication): the
+  // nearest surface wall particle within 0.75 dx (flag, squared distance, height s above its
+  // plane, normal) and how many surface wall particles within 1.25 dx have it above theirs
+  const int nclear = newton ? nall : nlocal;
+  for (int j = 0; j < nclear; j++) guardbuf[j][0] = guardbuf[j][1] = 0.0;
+  const double rn2 = 0.5625 * guard_dx * guard_dx, rc2 = 1.5625 * guard_dx * guard_dx;
+  const double smin = guard_frac * guard_dx;
+  const size_t np = pw_.size();
+  for (size_t p = 0; p < np; p++) {
+    const int b = pw_[p], j = pf_[p];
+    if (j >= nclear) continue;
+    const double d[3] = {x[j][0] - x[b][0], x[j][1] - x[b][1], x[j][2] - x[b][2]};
+    const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    if (r2 >= rc2 || normal[b][3] == 0.0) continue;
+    const double *n = normal[b];
+    const double sj = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+    double *gb = guardbuf[j];
+    if (sj >= smin) gb[1] += 1.0;
+    if (r2 >= rn2 || (gb[0] != 0.0 && gb[2] <= r2)) continue;
+    gb[0] = 1.0;
+    gb[2] = r2;
+    gb[3] = sj;
+    for (int k = 0; k < 3; k++) gb[4 + k] = n[k];
+  }
+  if (newton) {
+    rev_mode = REV_GUARD;
+    comm->reverse_comm(this);
+    rev_mode = REV_SUMS;
+  }
+
+  // a particle below the plane of its nearest surface wall particle (within 0.75 dx), and of
+  // every other one within 1.25 dx (not beside a convex edge, whose wall particles face two
+  // ways), goes back onto the nearest one's plane
+  double **v = atom->v;
+  double **vest = atom->vest;
+  const int *mask = atom->mask;
+  bigint ncorr = 0;
+  for (int j = 0; j < nlocal; j++) {
+    const double *gb = guardbuf[j];
+    if (gb[0] == 0.0 || gb[1] > 0.0 || !(mask[j] & fluidbit)) continue;
+    const double *n = gb + 4;
+    for (int k = 0; k < 3; k++) x[j][k] += (smin - gb[3]) * n[k];
+    // no velocity into the wall (relative to a moving wall)
+    const double vwn = vwall[0] * n[0] + vwall[1] * n[1] + vwall[2] * n[2];
+    const double vn = v[j][0] * n[0] + v[j][1] * n[1] + v[j][2] * n[2];
+    if (vn < vwn)
+      for (int k = 0; k < 3; k++) v[j][k] -= (vn - vwn) * n[k];
+    const double en = vest[j][0] * n[0] + vest[j][1] * n[1] + vest[j][2] * n[2];
+    if (en < vwn)
+      for (int k = 0; k < 3; k++) vest[j][k] -= (en - vwn) * n[k];
+    ncorr++;
+  }
+  bigint all = 0;
+  MPI_Allreduce(&ncorr, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  nguard += all;
+  // the ghosts of a moved particle take its new position and velocity before any force
+  if (all > 0) comm->forward_comm();
+}
+
+double FixSPHCastWall::compute_vector(int)
+{
+  return (double) nguard;
+}
+
+/* ----------------------------------------------------------------------
    the wall-fluid pairs of the pair style's half list (after each neighbour build)
 ------------------------------------------------------------------------- */
 
@@ -444,6 +555,63 @@ void FixSPHCastWall::set_normals()
     MPI_Allreduce(&badtag, &t, 1, MPI_LMP_TAGINT, MPI_MAX, world);
     error->all(FLERR, "Fix sphcast/wall: normals {} is zero or not finite for wall particle {}",
                normals_name, t);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   guard: the surface flag (normal[.][3]) of each wall particle, once at setup. On the dx
+   lattice of the walls, b is a surface particle when the site one step along its normal
+   (axis steps round(n_k / max|n|)) holds no wall particle: the first layer, not the ones
+   behind it.
+------------------------------------------------------------------------- */
+
+void FixSPHCastWall::set_surface()
+{
+  const int dim = domain->dimension;
+  double **x = atom->x;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const double dx = mean_spacing(atom, groupbit, pair->rho0, dim, world, 0.0);
+  guard_dx = dx;
+  std::vector<double> mine;
+  for (int i = 0; i < nlocal; i++)
+    if (mask[i] & groupbit)
+      for (int k = 0; k < 3; k++) mine.push_back(x[i][k]);
+  int nme = (int) mine.size();
+  std::vector<int> counts(comm->nprocs), displs(comm->nprocs);
+  MPI_Allgather(&nme, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int ntot = 0;
+  for (int p = 0; p < comm->nprocs; p++) {
+    displs[p] = ntot;
+    ntot += counts[p];
+  }
+  std::vector<double> all(ntot);
+  MPI_Allgatherv(mine.data(), nme, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
+                 MPI_DOUBLE, world);
+  double lo[3] = {1e300, 1e300, 1e300};
+  for (int p = 0; p < ntot; p += 3)
+    for (int k = 0; k < 3; k++) lo[k] = std::min(lo[k], all[p + k]);
+  // keys of lattice sites (offset by 1 so that a step below the lowest site stays >= 0)
+  auto key = [](long long a, long long b, long long c) {
+    return ((a + 1) * 2000003LL + (b + 1)) * 2000003LL + (c + 1);
+  };
+  std::unordered_set<long long> occupied;
+  occupied.reserve(ntot / 3 * 2);
+  for (int p = 0; p < ntot; p += 3) {
+    long long ix[3];
+    for (int k = 0; k < 3; k++) ix[k] = dim == 2 && k == 2 ? 0 : std::llround((all[p + k] - lo[k]) / dx);
+    occupied.insert(key(ix[0], ix[1], ix[2]));
+  }
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double *n = normal[i];
+    const double nmax = std::max({std::fabs(n[0]), std::fabs(n[1]), std::fabs(n[2])});
+    long long ix[3];
+    for (int k = 0; k < 3; k++) {
+      const long long step = nmax > 0.0 ? std::llround(n[k] / nmax) : 0;
+      ix[k] = dim == 2 && k == 2 ? 0 : std::llround((x[i][k] - lo[k]) / dx) + step;
+    }
+    normal[i][3] = occupied.count(key(ix[0], ix[1], ix[2])) ? 0.0 : 1.0;
   }
 }
 
@@ -614,27 +782,30 @@ void FixSPHCastWall::grow_step_arrays()
 void FixSPHCastWall::grow_arrays(int nmax)
 {
   const int old = nmax_normal;
-  memory->grow(normal, nmax, 3, "sphcast/wall:normal");
-  for (int i = old; i < nmax; i++) normal[i][0] = normal[i][1] = normal[i][2] = 0.0;
+  memory->grow(normal, nmax, 4, "sphcast/wall:normal");    // n and the surface flag
+  for (int i = old; i < nmax; i++) {
+    normal[i][0] = normal[i][1] = normal[i][2] = 0.0;
+    normal[i][3] = 1.0;
+  }
   nmax_normal = nmax;
   array_atom = normal;
 }
 
 void FixSPHCastWall::copy_arrays(int i, int j, int)
 {
-  for (int k = 0; k < 3; k++) normal[j][k] = normal[i][k];
+  for (int k = 0; k < 4; k++) normal[j][k] = normal[i][k];
 }
 
 int FixSPHCastWall::pack_exchange(int i, double *buf)
 {
-  for (int k = 0; k < 3; k++) buf[k] = normal[i][k];
-  return 3;
+  for (int k = 0; k < 4; k++) buf[k] = normal[i][k];
+  return 4;
 }
 
 int FixSPHCastWall::unpack_exchange(int nlocal, double *buf)
 {
-  for (int k = 0; k < 3; k++) normal[nlocal][k] = buf[k];
-  return 3;
+  for (int k = 0; k < 4; k++) normal[nlocal][k] = buf[k];
+  return 4;
 }
 
 int FixSPHCastWall::pack_forward_comm(int n, int *list, double *buf, int, int *)
@@ -642,7 +813,7 @@ int FixSPHCastWall::pack_forward_comm(int n, int *list, double *buf, int, int *)
   int m = 0;
   if (comm_mode == COMM_NORMALS) {
     for (int k = 0; k < n; k++)
-      for (int c = 0; c < 3; c++) buf[m++] = normal[list[k]][c];
+      for (int c = 0; c < 4; c++) buf[m++] = normal[list[k]][c];
   } else {
     const double *rho = atom->rho;
     for (int k = 0; k < n; k++) {
@@ -659,7 +830,7 @@ void FixSPHCastWall::unpack_forward_comm(int n, int first, double *buf)
   int m = 0;
   if (comm_mode == COMM_NORMALS) {
     for (int i = first; i < first + n; i++)
-      for (int c = 0; c < 3; c++) normal[i][c] = buf[m++];
+      for (int c = 0; c < 4; c++) normal[i][c] = buf[m++];
   } else {
     double *rho = atom->rho;
     const int *mask = atom->mask;
@@ -674,6 +845,11 @@ void FixSPHCastWall::unpack_forward_comm(int n, int first, double *buf)
 int FixSPHCastWall::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
+  if (rev_mode == REV_GUARD) {
+    for (int i = first; i < first + n; i++)
+      for (int k = 0; k < 7; k++) buf[m++] = guardbuf[i][k];
+    return m;
+  }
   for (int i = first; i < first + n; i++)
     for (int k = 0; k < 6; k++) buf[m++] = sums[i][k];
   return m;
@@ -682,13 +858,24 @@ int FixSPHCastWall::pack_reverse_comm(int n, int first, double *buf)
 void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
+  if (rev_mode == REV_GUARD) {    // the vetoes add up; the nearer wall particle wins
+    for (int i = 0; i < n; i++, m += 7) {
+      double *gb = guardbuf[list[i]];
+      gb[1] += buf[m + 1];
+      if (buf[m] == 0.0 || (gb[0] != 0.0 && gb[2] <= buf[m + 2])) continue;
+      gb[0] = 1.0;
+      for (int k = 2; k < 7; k++) gb[k] = buf[m + k];
+    }
+    return;
+  }
   for (int i = 0; i < n; i++)
     for (int k = 0; k < 6; k++) sums[list[i]][k] += buf[m++];
 }
 
 double FixSPHCastWall::memory_usage()
 {
-  return (double) atom->nmax * 3 * sizeof(double) + (double) nmax_step * 11 * sizeof(double) +
+  return (double) atom->nmax * 4 * sizeof(double) + (double) nmax_step * 11 * sizeof(double) +
+      (double) nmax_guard * 7 * sizeof(double) +
       (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() + fneeded_.capacity() +
                 pidx_.capacity()) *
       sizeof(int) +

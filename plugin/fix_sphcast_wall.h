@@ -21,6 +21,7 @@ class FixSPHCastWall : public Fix {
   void setup_pre_force(int) override;
   void pre_force(int) override;
   void initial_integrate(int) override;
+  double compute_vector(int) override;
   void *extract(const char *, int &) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
@@ -46,7 +47,8 @@ class FixSPHCastWall : public Fix {
   double vwall[3];
   int moving;
 
-  double **normal;     // per-atom unit normal into the fluid (owned: migrates; ghosts: comm)
+  double **normal;     // per atom: unit normal into the fluid, surface flag (guard); owned:
+                       // migrates, ghosts: comm at each build
   int nmax_normal;
   double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3), listed pairs
   double *fvol, *fpress;    // per step: m/rho and P of the fluid particles of the pairs
@@ -68,11 +70,21 @@ class FixSPHCastWall : public Fix {
   std::vector<char> mark_;
   int full_step;                // a build or setup step: clear and set every wall particle
 
+  int guard;              // guard yes|F: fluid put back onto the plane F dx above the nearest
+  double guard_frac;      // wall particle's centre (normal n_b) when it is below it
+  double guard_dx;        // the wall's particle spacing (at the first setup)
+  bigint nguard;          // corrections so far (f_ID[1])
+  double **guardbuf;      // per atom: close walls, walls above it, r2, s, n of the nearest
+  int nmax_guard;
+  int rev_mode;
+
   void build_pairs();
   void set_normals();
   void auto_normals();
   template <class Kernel> void interpolate();
   void grow_step_arrays();
+  void guard_step();
+  void set_surface();
 };
 
 }    // namespace LAMMPS_NS

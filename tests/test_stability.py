@@ -38,7 +38,7 @@ else:
 
 # (case, setup word) -> the criteria it misses at --size ci. Setup words: adami, paper,
 # stationary (sphcast with stock sph/stationary walls), stock, buffer (adami with the inlet's
-# inflow buffer).
+# inflow buffer), guard (adami with fix sphcast/wall guard yes).
 # Measured 2026-12-15 with the plugin of commit 54dec4e (a/dx = 10 dam breaks, dx = 2 mm
 # jets); criteria within a few per cent of their threshold are listed too (inlet stationary
 # 2.6 %), and the dam breaks' Adami wall may lose a particle (it did with a tank 6 a high).
@@ -64,6 +64,15 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     ("inlet", "paper"): {"rho", "energy"},
     ("inlet", "stationary"): {"rho", "progress"},
     ("inlet", "stock"): {"rho", "progress"},
+    # guard: the Adami wall with fix sphcast/wall guard yes (measured 2026-12-15): nothing
+    # inside a wall and nothing lost in the dam breaks, the jet and the baffle; the jet still
+    # blows up (a density runaway, not a wall crossing) and the inlet still loses 6 particles
+    ("dambreak_T8", "guard"): {"rho"},
+    ("mpi", "guard"): {"rho"},
+    ("jet", "guard"): {"run", "rho", "energy"},
+    ("baffle", "guard"): {"rho"},
+    ("inviscid", "guard"): {"rho"},
+    ("inlet", "guard"): {"lost", "rho", "energy", "progress"},
     ("jet", "buffer"): {"rho"},
     ("inlet", "buffer"): {"rho"},
 }
@@ -74,6 +83,8 @@ RUNS = [(c.name, s.label) for c in stability.CASES for s in c.setups]
 def _word(label: str) -> str:
     if "buffer" in label:
         return "buffer"
+    if "guard" in label:
+        return "guard"
     for w in ("Adami", "paper", "stationary wall", "stock"):
         if w in label and not (w == "stock" and "stationary wall" in label):
             return {"Adami": "adami", "stationary wall": "stationary"}.get(w, w)

@@ -92,6 +92,8 @@ STOCK = "stock (sph/taitwater(/morris) + fix sph + sph/stationary)"
 
 def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
     s = [Setup("sphcast, Adami wall", "dambreak/in.dambreak", {"wall": "adami"}),
+         Setup("sphcast, Adami wall, guard", "dambreak/in.dambreak",
+               {"wall": "adami", "guard": "yes"}),
          Setup("sphcast, paper wall", "dambreak/in.dambreak", {"wall": "paper"}),
          Setup("sphcast, stock sph/stationary wall", "dambreak/in.dambreak", {"wall": "stationary"}),
          Setup("stock sph/taitwater + sph/stationary", "dambreak/in.dambreak_stock",
@@ -103,6 +105,8 @@ def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
     extra = [Setup("sphcast, Adami wall, inlet buffer 3", deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3})] if buffer else []
     return [Setup("sphcast, Adami wall", deck, {"style": "sphcast", "wall": "adami"}), *extra,
+            Setup("sphcast, Adami wall, guard", deck,
+                  {"style": "sphcast", "wall": "adami", "guard": "yes"}),
             Setup("sphcast, paper wall", deck, {"style": "sphcast", "wall": "paper"}),
             Setup("sphcast, stock sph/stationary wall", deck, {"style": "sphcast", "wall": "stationary"}),
             Setup("stock sph/taitwater + sph/stationary", deck, {"style": "stock"}, adaptive=False,
