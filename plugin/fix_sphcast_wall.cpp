@@ -65,7 +65,7 @@ enum { REV_SUMS = 0, REV_GUARD = 1 };
 
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
-    normal(nullptr), nmax_normal(0), sums(nullptr), fvol(nullptr), fpress(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
+    normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), fvol(nullptr), fpress(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
     comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
     guard(0), guard_frac(0.0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS)
 {
@@ -153,6 +153,7 @@ FixSPHCastWall::~FixSPHCastWall()
 {
   if (modify->get_fix_by_id(id)) atom->delete_callback(id, Atom::GROW);
   memory->destroy(normal);
+  memory->destroy(surf);
   memory->destroy(sums);
   memory->destroy(fvol);
   memory->destroy(fpress);
@@ -412,7 +413,7 @@ void FixSPHCastWall::guard_step()
     if (j >= nclear) continue;
     const double d[3] = {x[j][0] - x[b][0], x[j][1] - x[b][1], x[j][2] - x[b][2]};
     const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    if (r2 >= rc2 || normal[b][3] == 0.0) continue;
+    if (r2 >= rc2 || surf[b] == 0.0) continue;
     const double *n = normal[b];
     const double sj = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
     double *gb = guardbuf[j];
@@ -611,7 +612,7 @@ void FixSPHCastWall::set_surface()
       const long long step = nmax > 0.0 ? std::llround(n[k] / nmax) : 0;
       ix[k] = dim == 2 && k == 2 ? 0 : std::llround((x[i][k] - lo[k]) / dx) + step;
     }
-    normal[i][3] = occupied.count(key(ix[0], ix[1], ix[2])) ? 0.0 : 1.0;
+    surf[i] = occupied.count(key(ix[0], ix[1], ix[2])) ? 0.0 : 1.0;
   }
 }
 
@@ -782,10 +783,11 @@ void FixSPHCastWall::grow_step_arrays()
 void FixSPHCastWall::grow_arrays(int nmax)
 {
   const int old = nmax_normal;
-  memory->grow(normal, nmax, 4, "sphcast/wall:normal");    // n and the surface flag
+  memory->grow(normal, nmax, 3, "sphcast/wall:normal");
+  memory->grow(surf, nmax, "sphcast/wall:surf");
   for (int i = old; i < nmax; i++) {
     normal[i][0] = normal[i][1] = normal[i][2] = 0.0;
-    normal[i][3] = 1.0;
+    surf[i] = 1.0;
   }
   nmax_normal = nmax;
   array_atom = normal;
@@ -793,18 +795,21 @@ void FixSPHCastWall::grow_arrays(int nmax)
 
 void FixSPHCastWall::copy_arrays(int i, int j, int)
 {
-  for (int k = 0; k < 4; k++) normal[j][k] = normal[i][k];
+  for (int k = 0; k < 3; k++) normal[j][k] = normal[i][k];
+  surf[j] = surf[i];
 }
 
 int FixSPHCastWall::pack_exchange(int i, double *buf)
 {
-  for (int k = 0; k < 4; k++) buf[k] = normal[i][k];
+  for (int k = 0; k < 3; k++) buf[k] = normal[i][k];
+  buf[3] = surf[i];
   return 4;
 }
 
 int FixSPHCastWall::unpack_exchange(int nlocal, double *buf)
 {
-  for (int k = 0; k < 4; k++) normal[nlocal][k] = buf[k];
+  for (int k = 0; k < 3; k++) normal[nlocal][k] = buf[k];
+  surf[nlocal] = buf[3];
   return 4;
 }
 
@@ -812,8 +817,10 @@ int FixSPHCastWall::pack_forward_comm(int n, int *list, double *buf, int, int *)
 {
   int m = 0;
   if (comm_mode == COMM_NORMALS) {
-    for (int k = 0; k < n; k++)
-      for (int c = 0; c < 4; c++) buf[m++] = normal[list[k]][c];
+    for (int k = 0; k < n; k++) {
+      for (int c = 0; c < 3; c++) buf[m++] = normal[list[k]][c];
+      buf[m++] = surf[list[k]];
+    }
   } else {
     const double *rho = atom->rho;
     for (int k = 0; k < n; k++) {
@@ -829,8 +836,10 @@ void FixSPHCastWall::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
   if (comm_mode == COMM_NORMALS) {
-    for (int i = first; i < first + n; i++)
-      for (int c = 0; c < 4; c++) normal[i][c] = buf[m++];
+    for (int i = first; i < first + n; i++) {
+      for (int c = 0; c < 3; c++) normal[i][c] = buf[m++];
+      surf[i] = buf[m++];
+    }
   } else {
     double *rho = atom->rho;
     const int *mask = atom->mask;

@@ -47,8 +47,8 @@ class FixSPHCastWall : public Fix {
   double vwall[3];
   int moving;
 
-  double **normal;     // per atom: unit normal into the fluid, surface flag (guard); owned:
-                       // migrates, ghosts: comm at each build
+  double **normal;     // per-atom unit normal into the fluid (owned: migrates; ghosts: comm)
+  double *surf;        // per atom: 1 for a first-layer wall particle (guard), migrates too
   int nmax_normal;
   double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3), listed pairs
   double *fvol, *fpress;    // per step: m/rho and P of the fluid particles of the pairs

@@ -231,7 +231,7 @@ def _natoms(f: Path) -> int:
 
 def read_fill(out: Path) -> np.ndarray:
     """fill.txt as an array: time, fill, mass_in, vsurf_max, frac_fast, outside,
-    mass_injected, atoms, pour_held."""
+    mass_injected, atoms, pour_held (and, from decks that write it, guarded)."""
     p = out / "fill.txt"
     if not p.exists():
         raise FillError(f"{p}: missing (did the run start?)")
@@ -436,6 +436,8 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
         "max_vsurf_plate": float(fill[:, 3].max()),
         "max_frac_fast_plate": float(fill[:, 4].max()),
         "pour_held": float(fill[-1, 8]) if fill.shape[1] > 8 else 0.0,
+        # fix sphcast/wall guard: particles put back at the first wall layer (decks with it)
+        "guarded": int(fill[-1, 9]) if fill.shape[1] > 9 else 0,
         "instants": profiles,
     }
     if q:

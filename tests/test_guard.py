@@ -1,0 +1,105 @@
+"""fix sphcast/wall guard: a particle fired at a wall of dummy particles (Adami model).
+
+A lone fluid particle at 20 or 40 m/s (c0 = 10 m/s) goes through the Adami wall: without the
+guard it ends up past the plane of the first wall layer's centres (20 m/s) or leaves the box
+(40 m/s); with `guard yes` it never goes past that plane (checked every step), nothing is
+lost, and f_wallbc[1] counts the corrections. At 2 m/s it bounces off the wall long before
+the plane, the guard never acts and the trajectory is the same to the last bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from conftest import expect_error, lmp
+
+DX = 0.01
+
+
+def _scene(guard: str, V: float, nfl: int = 1):
+    l = lmp()
+    for c in f"""
+units si
+dimension 2
+atom_style sph
+boundary f f p
+region box block -0.11 0.11 -0.05 0.2 -0.005 0.005 units box
+create_box 2 box
+lattice sq {DX} origin 0.5 0.5 0
+region floor block -0.1 0.1 -0.03 0 INF INF units box
+create_atoms 2 region floor
+region left block -0.1 -0.07 0 0.1 INF INF units box
+create_atoms 2 region left
+region right block 0.07 0.1 0 0.1 INF INF units box
+create_atoms 2 region right
+region drop block 0 {nfl * DX} 0.02 {0.02 + DX} INF INF units box
+create_atoms 1 region drop
+mass * {1000 * DX * DX}
+set group all sph/rho 1000
+group water type 1
+group wall type 2
+velocity water set 0 {-V} 0 units box
+pair_style sphcast kernel cubic
+pair_coeff * * 1000 10 0.001 {1.2 * DX}
+neighbor {0.5 * DX} bin
+neigh_modify every 1 delay 0 check yes exclude group wall wall
+fix int water sphcast/integrate dt/cfl 0.25
+fix wallbc wall sphcast/wall water model adami guard {guard}
+timestep 1e-4
+thermo_modify lost ignore
+variable nw equal count(water)
+variable ymin equal bound(water,ymin)
+""".strip().splitlines():
+        l.command(c)
+    return l
+
+
+def _fire(guard: str, V: float, nfl: int = 1, steps: int = 100):
+    """Lowest fluid position over the run (in dx above the wall face y = 0; -inf once a
+    particle is lost), the corrections counted, the final positions."""
+    l = _scene(guard, V, nfl)
+    low = math.inf
+    for _ in range(steps):
+        l.command("run 1 pre no post no")
+        n = l.extract_variable("nw")
+        low = min(low, l.extract_variable("ymin") / DX if n == nfl else -math.inf)
+    count = l.numpy.extract_fix("wallbc", 0, 1, 0)
+    y = l.extract_variable("ymin")
+    l.close()
+    return low, count, y
+
+
+@pytest.mark.parametrize("V", [20.0, 40.0])
+def test_guard_keeps_a_fast_particle_out_of_the_wall(V):
+    low_off, _, _ = _fire("no", V)
+    assert low_off < -0.5, f"without the guard the particle stayed above {low_off:.3f} dx"
+    low_on, count, _ = _fire("yes", V)
+    assert low_on >= -0.5 - 1e-9, f"guarded particle reached {low_on:.3f} dx (plane: -0.5)"
+    assert count >= 1
+
+
+def test_guard_plane_fraction():
+    """guard 0.25: the plane a quarter spacing above the first layer's centres."""
+    low, count, _ = _fire("0.25", 20.0)
+    assert count >= 1
+    assert low >= -0.25 - 1e-9
+
+
+def test_guard_is_inert_when_nothing_reaches_the_wall():
+    low_off, _, y_off = _fire("no", 2.0)
+    low_on, count, y_on = _fire("yes", 2.0)
+    assert low_off > 0.5    # bounced well before the plane
+    assert count == 0
+    assert y_on == y_off
+
+
+@pytest.mark.parametrize("word", ["maybe", "0.7", "-0.1"])
+def test_guard_bad_value(word):
+    expect_error(["units si", "dimension 2", "atom_style sph",
+                  "region box block 0 1 0 1 -0.1 0.1", "create_box 2 box",
+                  "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 0.001 0.1",
+                  "group water type 1", "group wall type 2",
+                  f"fix w wall sphcast/wall water guard {word}"],
+                 ["sphcast/wall", "guard", word])
