@@ -103,3 +103,27 @@ def test_guard_bad_value(word):
                   "group water type 1", "group wall type 2",
                   f"fix w wall sphcast/wall water guard {word}"],
                  ["sphcast/wall", "guard", word])
+
+
+def test_guard_one_and_two_ranks_agree(tmp_path):
+    """On a 2 x 1 grid cut at x = 0.003, the drop (shifted 0.3 dx off the wall columns) has
+    particles on one rank whose nearest floor particle is the other rank's, and those pairs
+    are held by the wall's rank (newton half list: the floor is below): they reach the
+    fluid's owner by the reverse communication. The same corrections and the same positions
+    and velocities after 100 steps on 1 and on 2 ranks. (Without that communication the
+    velocities differ by 11 m/s; checked.)"""
+    import numpy as np
+
+    from conftest import DECKS, read_dump_sorted, run_lmp_cli
+
+    res = {}
+    for n in (1, 2):
+        p = run_lmp_cli(DECKS / "guard_fire.lmp", {"procs": f"{n} 1 1", "out": f"f{n}.dump",
+                                                   "xhi": 0.116, "xoff": -0.003},
+                        nprocs=n, cwd=tmp_path, timeout=120)
+        count = int(float(next(s for s in p.stdout.splitlines()
+                               if s.startswith("guard corrections")).split()[-1]))
+        res[n] = count, read_dump_sorted(tmp_path / f"f{n}.dump")
+    assert res[1][0] >= 1 and res[1][0] == res[2][0], (res[1][0], res[2][0])
+    for c in ("x", "y", "vx", "vy"):
+        assert np.allclose(res[1][1][c], res[2][1][c], rtol=0, atol=1e-9), c
