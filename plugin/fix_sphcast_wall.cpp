@@ -18,15 +18,16 @@
    costs nothing between list builds.
 
    `guard yes|F` (off by default): a last-resort kinematic guard. Before the forces, each
-   fluid particle f is compared with the wall particles b within 0.75 dx of it: when it lies
-   below the plane through x_b normal to n_b, s = (x_f - x_b).n_b < F dx, for every one of
-   them (yes: F = 0, the plane of the first layer's centres, what the stability suite calls
-   "inside a wall"; requiring all of them spares a particle beside a convex edge, whose wall
-   particles face two ways), f is put back onto the nearest one's plane and the normal
-   component of its velocity (v and vest) into the wall is removed; the ghosts then take
-   the new values (a forward communication, only on a step with a correction). Pairs held
-   on another rank reach the fluid particle's owner by a reverse communication. f_ID[1]
-   counts the corrections since the fix was defined (all ranks).
+   fluid particle f takes b, its nearest *surface* wall particle (first layer: the lattice
+   site one step along n_b holds no wall particle) within 0.75 dx, and s = (x_f - x_b).n_b,
+   its height above the plane through x_b normal to n_b. When s < F dx (yes: F = 0, the
+   plane of the first layer's centres, what the stability suite calls "inside a wall") and
+   f is also below the plane of every other surface wall particle within 1.25 dx (which
+   spares a particle beside a convex edge, whose wall particles face two ways), f is put
+   back onto b's plane and the normal component of its velocity (v and vest) into the wall
+   is removed; the ghosts then take the new values (a forward communication, only on a
+   step with a correction). Pairs held on another rank reach the fluid particle's owner by
+   a reverse communication. f_ID[1] counts the corrections since the fix was defined.
 ------------------------------------------------------------------------- */
 
 #include "fix_sphcast_wall.h"
@@ -60,6 +61,68 @@ using namespace sphcast;
 
 enum { COMM_NORMALS = 0, COMM_STATE = 1 };
 enum { REV_SUMS = 0, REV_GUARD = 1 };
+
+namespace {
+// The wall particles of every rank on their lattice of spacing dx (built once, at setup):
+// site indices from the lowest position, the occupied sites as keys. Keys are offset by 1 in
+// each direction, so a site one step outside the walls' bounding box has a key too.
+struct WallLattice {
+  int dim;
+  double dx, lo[3];
+  long long nx[3];    // sites per direction within the bounding box
+  std::unordered_set<long long> occupied;
+
+  static long long key(const long long *ix)
+  {
+    return ((ix[0] + 1) * 2000003LL + (ix[1] + 1)) * 2000003LL + (ix[2] + 1);
+  }
+  void index(const double *p, long long *ix) const
+  {
+    for (int k = 0; k < 3; k++) ix[k] = dim == 2 && k == 2 ? 0 : std::llround((p[k] - lo[k]) / dx);
+  }
+  bool has(const long long *ix) const { return occupied.count(key(ix)) != 0; }
+};
+
+WallLattice wall_lattice(LAMMPS *lmp, int groupbit, double dx)
+{
+  Atom *atom = lmp->atom;
+  WallLattice L;
+  L.dim = lmp->domain->dimension;
+  L.dx = dx;
+  std::vector<double> mine;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (atom->mask[i] & groupbit)
+      for (int k = 0; k < 3; k++) mine.push_back(atom->x[i][k]);
+  const int nprocs = lmp->comm->nprocs;
+  int nme = (int) mine.size();
+  std::vector<int> counts(nprocs), displs(nprocs);
+  MPI_Allgather(&nme, 1, MPI_INT, counts.data(), 1, MPI_INT, lmp->world);
+  int ntot = 0;
+  for (int p = 0; p < nprocs; p++) {
+    displs[p] = ntot;
+    ntot += counts[p];
+  }
+  std::vector<double> all(ntot);
+  MPI_Allgatherv(mine.data(), nme, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
+                 MPI_DOUBLE, lmp->world);
+  double hi[3] = {-1e300, -1e300, -1e300};
+  for (int k = 0; k < 3; k++) L.lo[k] = 1e300;
+  for (int p = 0; p < ntot; p += 3)
+    for (int k = 0; k < 3; k++) {
+      L.lo[k] = std::min(L.lo[k], all[p + k]);
+      hi[k] = std::max(hi[k], all[p + k]);
+    }
+  for (int k = 0; k < 3; k++) L.nx[k] = std::llround((hi[k] - L.lo[k]) / dx) + 1;
+  if (L.dim == 2) L.nx[2] = 1;
+  L.occupied.reserve(ntot / 3 * 2);
+  for (int p = 0; p < ntot; p += 3) {
+    long long ix[3];
+    L.index(&all[p], ix);
+    L.occupied.insert(WallLattice::key(ix));
+  }
+  return L;
+}
+}    // namespace
 
 /* ---------------------------------------------------------------------- */
 
@@ -560,7 +623,7 @@ void FixSPHCastWall::set_normals()
 }
 
 /* ----------------------------------------------------------------------
-   guard: the surface flag (normal[.][3]) of each wall particle, once at setup. On the dx
+   guard: the surface flag (surf) of each wall particle, once at setup. On the dx
    lattice of the walls, b is a surface particle when the site one step along its normal
    (axis steps round(n_k / max|n|)) holds no wall particle: the first layer, not the ones
    behind it.
@@ -568,51 +631,19 @@ void FixSPHCastWall::set_normals()
 
 void FixSPHCastWall::set_surface()
 {
-  const int dim = domain->dimension;
   double **x = atom->x;
   const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  const double dx = mean_spacing(atom, groupbit, pair->rho0, dim, world, 0.0);
-  guard_dx = dx;
-  std::vector<double> mine;
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit)
-      for (int k = 0; k < 3; k++) mine.push_back(x[i][k]);
-  int nme = (int) mine.size();
-  std::vector<int> counts(comm->nprocs), displs(comm->nprocs);
-  MPI_Allgather(&nme, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  int ntot = 0;
-  for (int p = 0; p < comm->nprocs; p++) {
-    displs[p] = ntot;
-    ntot += counts[p];
-  }
-  std::vector<double> all(ntot);
-  MPI_Allgatherv(mine.data(), nme, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
-                 MPI_DOUBLE, world);
-  double lo[3] = {1e300, 1e300, 1e300};
-  for (int p = 0; p < ntot; p += 3)
-    for (int k = 0; k < 3; k++) lo[k] = std::min(lo[k], all[p + k]);
-  // keys of lattice sites (offset by 1 so that a step below the lowest site stays >= 0)
-  auto key = [](long long a, long long b, long long c) {
-    return ((a + 1) * 2000003LL + (b + 1)) * 2000003LL + (c + 1);
-  };
-  std::unordered_set<long long> occupied;
-  occupied.reserve(ntot / 3 * 2);
-  for (int p = 0; p < ntot; p += 3) {
-    long long ix[3];
-    for (int k = 0; k < 3; k++) ix[k] = dim == 2 && k == 2 ? 0 : std::llround((all[p + k] - lo[k]) / dx);
-    occupied.insert(key(ix[0], ix[1], ix[2]));
-  }
-  for (int i = 0; i < nlocal; i++) {
+  guard_dx = mean_spacing(atom, groupbit, pair->rho0, domain->dimension, world, 0.0);
+  const WallLattice L = wall_lattice(lmp, groupbit, guard_dx);
+  for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double *n = normal[i];
     const double nmax = std::max({std::fabs(n[0]), std::fabs(n[1]), std::fabs(n[2])});
     long long ix[3];
-    for (int k = 0; k < 3; k++) {
-      const long long step = nmax > 0.0 ? std::llround(n[k] / nmax) : 0;
-      ix[k] = dim == 2 && k == 2 ? 0 : std::llround((x[i][k] - lo[k]) / dx) + step;
-    }
-    surf[i] = occupied.count(key(ix[0], ix[1], ix[2])) ? 0.0 : 1.0;
+    L.index(x[i], ix);
+    if (nmax > 0.0)
+      for (int k = 0; k < L.dim; k++) ix[k] += std::llround(n[k] / nmax);
+    surf[i] = L.has(ix) ? 0.0 : 1.0;
   }
 }
 
@@ -631,47 +662,10 @@ void FixSPHCastWall::auto_normals()
   const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
 
-  // spacing from the wall particles' volume; their positions for the lattice search
+  // spacing from the wall particles' volume; all wall positions on every rank, on their lattice
   const double dx = mean_spacing(atom, groupbit, pair->rho0, dim, world, 0.0);
-  std::vector<double> mine;
-  for (int i = 0; i < nlocal; i++)
-    if (mask[i] & groupbit)
-      for (int k = 0; k < 3; k++) mine.push_back(x[i][k]);
-
-  // all wall positions on every rank (once, at setup)
-  int nme = (int) mine.size();
-  std::vector<int> counts(comm->nprocs), displs(comm->nprocs);
-  MPI_Allgather(&nme, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  int ntot = 0;
-  for (int p = 0; p < comm->nprocs; p++) {
-    displs[p] = ntot;
-    ntot += counts[p];
-  }
-  std::vector<double> all(ntot);
-  MPI_Allgatherv(mine.data(), nme, MPI_DOUBLE, all.data(), counts.data(), displs.data(),
-                 MPI_DOUBLE, world);
-
-  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (int p = 0; p < ntot; p += 3)
-    for (int k = 0; k < 3; k++) {
-      lo[k] = std::min(lo[k], all[p + k]);
-      hi[k] = std::max(hi[k], all[p + k]);
-    }
-  long long nx[3];
-  for (int k = 0; k < 3; k++) nx[k] = std::llround((hi[k] - lo[k]) / dx) + 1;
-  if (dim == 2) nx[2] = 1;
-  auto key = [&](long long a, long long b, long long c) { return a + nx[0] * (b + nx[1] * c); };
-  auto index = [&](const double *p, long long *ix) {
-    for (int k = 0; k < 3; k++) ix[k] = std::llround((p[k] - lo[k]) / dx);
-    if (dim == 2) ix[2] = 0;
-  };
-  std::unordered_set<long long> occupied;
-  occupied.reserve(ntot / 3 * 2);
-  for (int p = 0; p < ntot; p += 3) {
-    long long ix[3];
-    index(&all[p], ix);
-    occupied.insert(key(ix[0], ix[1], ix[2]));
-  }
+  const WallLattice L = wall_lattice(lmp, groupbit, dx);
+  const long long *nx = L.nx;
 
   const int K = 8;    // search reach in lattice units (walls up to 8 layers thick)
   int bad = 0;
@@ -679,7 +673,7 @@ void FixSPHCastWall::auto_normals()
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     long long ix[3];
-    index(x[i], ix);
+    L.index(x[i], ix);
     double best = 1e300, n[3] = {0.0, 0.0, 0.0};
     int limit = K;
     for (int c = 1; c <= limit; c++) {
@@ -691,7 +685,7 @@ void FixSPHCastWall::auto_normals()
             const long long s[3] = {ix[0] + a, ix[1] + b, ix[2] + e};
             bool inside = true;
             for (int k = 0; k < dim; k++) inside = inside && s[k] >= 0 && s[k] < nx[k];
-            if (!inside || occupied.count(key(s[0], s[1], s[2]))) continue;
+            if (!inside || L.has(s)) continue;
             const double d2 = double(a) * a + double(b) * b + double(e) * e;
             const double il = 1.0 / std::sqrt(d2);
             if (d2 < best - 1e-9) {
