@@ -13,6 +13,8 @@
 
 #include "fix_sphcast_integrate.h"
 
+#include "pair_sphcast.h"
+
 #include "sphcast_group.h"
 #include "sphcast_kernels.h"
 #include "sphcast_parse.h"
@@ -344,7 +346,10 @@ void FixSPHCastIntegrate::reinit_density()
     if (gmask[i] & groupbit)
       for (int k = 0; k < 5; k++) rsum[i][k] = 0.0;
   double w0;    // W(0), the particle's own term of its kernel sum
-  if (domain->dimension == 3)
+  auto *sp = dynamic_cast<PairSPHCast *>(pair);
+  if (sp && sp->packed_step == update->ntimestep && !update->setupflag)
+    w0 = sp->reinit_sums(rsum, groupbit);    // pass 1 of the force loop (SIMD), then the sums
+  else if (domain->dimension == 3)
     w0 = kernel_kind == 1 ? reinit_sums<sphcast::WendlandC2<3>>()
                           : reinit_sums<sphcast::CubicSpline<3>>();
   else

@@ -128,7 +128,7 @@ WallLattice wall_lattice(LAMMPS *lmp, int groupbit, double dx)
 
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
-    normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), fvol(nullptr), fpress(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
+    normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
     comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
     guard(0), guard_frac(0.0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS)
 {
@@ -218,8 +218,6 @@ FixSPHCastWall::~FixSPHCastWall()
   memory->destroy(normal);
   memory->destroy(surf);
   memory->destroy(sums);
-  memory->destroy(fvol);
-  memory->destroy(fpress);
   memory->destroy(vtilde);
   memory->destroy(guardbuf);
 }
@@ -390,32 +388,73 @@ template <class Kernel> void FixSPHCastWall::interpolate()
       for (int k = 0; k < 6; k++) sums[b][k] = 0.0;
   }
 
-  // volume and pressure of each fluid particle of these pairs, once per step
-  for (const int j : fneeded_) {
+  // volume, pressure, position and velocity of each fluid particle of these pairs, once per
+  // step, packed in one record (the loop below reads one record per pair)
+  const size_t nf = fneeded_.size();
+  for (size_t c = 0; c < nf; c++) {
+    const int j = fneeded_[c];
     const int tj = type[j];
     const TaitEOS eos{pair->rho0[tj], pair->B[tj], pair->gamma, pair->pb};
-    fvol[j] = (rmass ? rmass[j] : mass[tj]) / rho[j];
-    fpress[j] = eos.pressure(rho[j]);
+    FluidRec &fr = frec_[c];
+    for (int k = 0; k < 3; k++) {
+      fr.x[k] = x[j][k];
+      fr.v[k] = vest[j][k];
+    }
+    fr.vol = (rmass ? rmass[j] : mass[tj]) / rho[j];
+    fr.P = eos.pressure(rho[j]);
+    fr.rho = rho[j];
   }
 
+  // the sums per wall particle over its pairs (the ones within 2h)
   const double cut2 = 4.0 * pair->h_global * pair->h_global;
-  const size_t np = pw_.size();
-  for (size_t p = 0; p < np; p++) {
-    const int b = pw_[p], j = pf_[p];
+  const FluidRec *const fr = frec_.data();
+  const int *const wfl = wfl_.data();
+  const size_t nw = needed_.size();
+  constexpr int CHUNK = 64;
+  alignas(64) int cb[CHUNK];
+  alignas(64) double r2b[CHUNK];
+  for (size_t u = 0; u < nw; u++) {
+    const int b = needed_[u];
     if (!newton && b >= nlocal) continue;
-    sums[b][5] += 1.0;
-    const double d[3] = {x[b][0] - x[j][0], x[b][1] - x[j][1], x[b][2] - x[j][2]};
-    const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    if (r2 >= cut2) continue;    // in the list (skin), outside the support
-    const double w = W.w(std::sqrt(r2));
-    if (w == 0.0) continue;
-    const double Vw = fvol[j] * w;
-    const double Pbj = fpress[j] + rho[j] * (g[0] * d[0] + g[1] * d[1] + g[2] * d[2]);
-    sums[b][0] += Vw;
-    sums[b][1] += Vw * Pbj;
-    sums[b][2] += Vw * vest[j][0];
-    sums[b][3] += Vw * vest[j][1];
-    sums[b][4] += Vw * vest[j][2];
+    const double xb0 = x[b][0], xb1 = x[b][1], xb2 = x[b][2];
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
+    const int q1 = wstart_[u + 1];
+    for (int q0 = wstart_[u]; q0 < q1; q0 += CHUNK) {
+      // pass 1: the pairs inside the support (about a third of the listed ones: the rest are
+      // in the skin), compacted without a branch
+      const int qe = std::min(q1, q0 + CHUNK);
+      int n = 0;
+      for (int q = q0; q < qe; q++) {
+        const int c = wfl[q];
+        const FluidRec &f = fr[c];
+        const double d0 = xb0 - f.x[0], d1 = xb1 - f.x[1], d2 = xb2 - f.x[2];
+        const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+        cb[n] = c;
+        r2b[n] = r2;
+        n += r2 < cut2;
+      }
+      // pass 2: their terms, in list order
+      for (int k = 0; k < n; k++) {
+        const FluidRec &f = fr[cb[k]];
+        const double w = W.w(std::sqrt(r2b[k]));
+        if (w == 0.0) continue;
+        const double d[3] = {xb0 - f.x[0], xb1 - f.x[1], xb2 - f.x[2]};
+        const double Vw = f.vol * w;
+        const double Pbj = f.P + f.rho * (g[0] * d[0] + g[1] * d[1] + g[2] * d[2]);
+        s0 += Vw;
+        s1 += Vw * Pbj;
+        s2 += Vw * f.v[0];
+        s3 += Vw * f.v[1];
+        s4 += Vw * f.v[2];
+      }
+    }
+    double *sb = sums[b];
+    sb[0] = s0;
+    sb[1] = s1;
+    sb[2] = s2;
+    sb[3] = s3;
+    sb[4] = s4;
+    sb[5] = (double) (q1 - wstart_[u]);    // listed pairs, in support or not
   }
   if (newton) comm->reverse_comm(this);
 
@@ -462,17 +501,20 @@ void FixSPHCastWall::guard_step()
     memory->destroy(guardbuf);
     nmax_guard = atom->nmax;
     memory->create(guardbuf, nmax_guard, 7, "sphcast/wall:guard");
+    for (int j = 0; j < nmax_guard; j++)
+      for (int k = 0; k < 7; k++) guardbuf[j][k] = 0.0;
   }
   // per fluid particle (owned; ghosts too with newton, for the reverse communication): the
   // nearest surface wall particle within 0.75 dx (flag, squared distance, height s above its
-  // plane, normal) and how many surface wall particles within 1.25 dx have it above theirs
+  // plane, normal) and how many surface wall particles within 1.25 dx have it above theirs.
+  // guardbuf is all zero between steps: the rows written (gtouched_) are cleared at the end.
   const int nclear = newton ? nall : nlocal;
-  for (int j = 0; j < nclear; j++) guardbuf[j][0] = guardbuf[j][1] = 0.0;
   const double rn2 = 0.5625 * guard_dx * guard_dx, rc2 = 1.5625 * guard_dx * guard_dx;
   const double smin = guard_frac * guard_dx;
-  const size_t np = pw_.size();
+  gtouched_.clear();
+  const size_t np = gw_.size();
   for (size_t p = 0; p < np; p++) {
-    const int b = pw_[p], j = pf_[p];
+    const int b = gw_[p], j = gf_[p];
     if (j >= nclear) continue;
     const double d[3] = {x[j][0] - x[b][0], x[j][1] - x[b][1], x[j][2] - x[b][2]};
     const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -480,46 +522,62 @@ void FixSPHCastWall::guard_step()
     const double *n = normal[b];
     const double sj = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
     double *gb = guardbuf[j];
+    const int fresh = gb[0] == 0.0 && gb[1] == 0.0;
     if (sj >= smin) gb[1] += 1.0;
-    if (r2 >= rn2 || (gb[0] != 0.0 && gb[2] <= r2)) continue;
+    if (r2 >= rn2 || (gb[0] != 0.0 && gb[2] <= r2)) {
+      if (fresh && gb[1] != 0.0) gtouched_.push_back(j);
+      continue;
+    }
+    if (fresh) gtouched_.push_back(j);
     gb[0] = 1.0;
     gb[2] = r2;
     gb[3] = sj;
     for (int k = 0; k < 3; k++) gb[4 + k] = n[k];
   }
-  if (newton) {
-    rev_mode = REV_GUARD;
-    comm->reverse_comm(this);
-    rev_mode = REV_SUMS;
-  }
+  // a correction needs a particle whose nearest surface wall particle has it below the
+  // plane: on a step where no rank has one (nearly every step) nothing more is done
+  int cand = 0, anycand = 0;
+  for (const int j : gtouched_)
+    if (guardbuf[j][0] != 0.0 && guardbuf[j][3] < smin) cand = 1;
+  MPI_Allreduce(&cand, &anycand, 1, MPI_INT, MPI_MAX, world);
+  if (anycand) {
+    if (newton) {
+      rev_mode = REV_GUARD;
+      comm->reverse_comm(this);    // unpack adds the rows it writes to gtouched_
+      rev_mode = REV_SUMS;
+    }
 
-  // a particle below the plane of its nearest surface wall particle (within 0.75 dx), and of
-  // every other one within 1.25 dx (not beside a convex edge, whose wall particles face two
-  // ways), goes back onto the nearest one's plane
-  double **v = atom->v;
-  double **vest = atom->vest;
-  const int *mask = atom->mask;
-  bigint ncorr = 0;
-  for (int j = 0; j < nlocal; j++) {
-    const double *gb = guardbuf[j];
-    if (gb[0] == 0.0 || gb[1] > 0.0 || !(mask[j] & fluidbit)) continue;
-    const double *n = gb + 4;
-    for (int k = 0; k < 3; k++) x[j][k] += (smin - gb[3]) * n[k];
-    // no velocity into the wall (relative to a moving wall)
-    const double vwn = vwall[0] * n[0] + vwall[1] * n[1] + vwall[2] * n[2];
-    const double vn = v[j][0] * n[0] + v[j][1] * n[1] + v[j][2] * n[2];
-    if (vn < vwn)
-      for (int k = 0; k < 3; k++) v[j][k] -= (vn - vwn) * n[k];
-    const double en = vest[j][0] * n[0] + vest[j][1] * n[1] + vest[j][2] * n[2];
-    if (en < vwn)
-      for (int k = 0; k < 3; k++) vest[j][k] -= (en - vwn) * n[k];
-    ncorr++;
+    // a particle below the plane of its nearest surface wall particle (within 0.75 dx), and
+    // of every other one within 1.25 dx (not beside a convex edge, whose wall particles face
+    // two ways), goes back onto the nearest one's plane
+    double **v = atom->v;
+    double **vest = atom->vest;
+    const int *mask = atom->mask;
+    bigint ncorr = 0;
+    for (const int j : gtouched_) {
+      if (j >= nlocal) continue;
+      const double *gb = guardbuf[j];
+      if (gb[0] == 0.0 || gb[1] > 0.0 || !(mask[j] & fluidbit)) continue;
+      const double *n = gb + 4;
+      for (int k = 0; k < 3; k++) x[j][k] += (smin - gb[3]) * n[k];
+      // no velocity into the wall (relative to a moving wall)
+      const double vwn = vwall[0] * n[0] + vwall[1] * n[1] + vwall[2] * n[2];
+      const double vn = v[j][0] * n[0] + v[j][1] * n[1] + v[j][2] * n[2];
+      if (vn < vwn)
+        for (int k = 0; k < 3; k++) v[j][k] -= (vn - vwn) * n[k];
+      const double en = vest[j][0] * n[0] + vest[j][1] * n[1] + vest[j][2] * n[2];
+      if (en < vwn)
+        for (int k = 0; k < 3; k++) vest[j][k] -= (en - vwn) * n[k];
+      ncorr++;
+    }
+    bigint all = 0;
+    MPI_Allreduce(&ncorr, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    nguard += all;
+    // the ghosts of a moved particle take its new position and velocity before any force
+    if (all > 0) comm->forward_comm();
   }
-  bigint all = 0;
-  MPI_Allreduce(&ncorr, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-  nguard += all;
-  // the ghosts of a moved particle take its new position and velocity before any force
-  if (all > 0) comm->forward_comm();
+  for (const int j : gtouched_)
+    for (int k = 0; k < 7; k++) guardbuf[j][k] = 0.0;
 }
 
 double FixSPHCastWall::compute_vector(int)
@@ -574,6 +632,42 @@ void FixSPHCastWall::build_pairs()
     if (mark_[i] & 1) needed_.push_back(i);
     if (mark_[i] & 2) fneeded_.push_back(i);
     if ((mark_[i] & 1) || !(mask[i] & groupbit)) pidx_.push_back(i);
+  }
+
+  // the pairs grouped by wall particle (a counting sort, stable: each wall's pairs keep the
+  // list order, so its sums add up in the same order as a pass over pw_ would)
+  std::vector<int> &widx = mark_int_;
+  widx.assign(nall, -1);
+  fidx_.assign(nall, -1);
+  for (size_t u = 0; u < needed_.size(); u++) widx[needed_[u]] = (int) u;
+  for (size_t c = 0; c < fneeded_.size(); c++) fidx_[fneeded_[c]] = (int) c;
+  wstart_.assign(needed_.size() + 1, 0);
+  for (const int b : pw_) wstart_[widx[b] + 1]++;
+  for (size_t u = 0; u < needed_.size(); u++) wstart_[u + 1] += wstart_[u];
+  wfl_.resize(pw_.size());
+  {
+    std::vector<int> fill(wstart_.begin(), wstart_.end() - 1);
+    for (size_t p = 0; p < pw_.size(); p++) wfl_[fill[widx[pw_[p]]]++] = fidx_[pf_[p]];
+  }
+  frec_.resize(fneeded_.size());
+
+  // guard: only pairs with a surface wall particle that are within 1.25 dx + skin now can
+  // come within 1.25 dx before the next build (between builds no atom moves more than half
+  // the skin from where it was at the build, or LAMMPS builds again)
+  gw_.clear();
+  gf_.clear();
+  if (guard) {
+    double **x = atom->x;
+    const double rg = 1.25 * guard_dx + neighbor->skin;
+    const double rg2 = rg * rg * (1.0 + 1.0e-12);
+    for (size_t p = 0; p < pw_.size(); p++) {
+      const int b = pw_[p], j = pf_[p];
+      if (surf[b] == 0.0) continue;
+      const double d[3] = {x[j][0] - x[b][0], x[j][1] - x[b][1], x[j][2] - x[b][2]};
+      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] >= rg2) continue;
+      gw_.push_back(b);
+      gf_.push_back(j);
+    }
   }
 
   int any;
@@ -765,10 +859,6 @@ void FixSPHCastWall::grow_step_arrays()
     memory->destroy(sums);
     memory->destroy(vtilde);
     memory->create(sums, nmax_step, 6, "sphcast/wall:sums");
-    memory->destroy(fvol);
-    memory->destroy(fpress);
-    memory->create(fvol, nmax_step, "sphcast/wall:fvol");
-    memory->create(fpress, nmax_step, "sphcast/wall:fpress");
     memory->create(vtilde, nmax_step, 3, "sphcast/wall:vtilde");
     for (int i = 0; i < nmax_step; i++) vtilde[i][0] = vtilde[i][1] = vtilde[i][2] = 0.0;
   }
@@ -864,6 +954,8 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
   if (rev_mode == REV_GUARD) {    // the vetoes add up; the nearer wall particle wins
     for (int i = 0; i < n; i++, m += 7) {
       double *gb = guardbuf[list[i]];
+      if (buf[m] == 0.0 && buf[m + 1] == 0.0) continue;    // nothing near it there
+      if (gb[0] == 0.0 && gb[1] == 0.0) gtouched_.push_back(list[i]);
       gb[1] += buf[m + 1];
       if (buf[m] == 0.0 || (gb[0] != 0.0 && gb[2] <= buf[m + 2])) continue;
       gb[0] = 1.0;
@@ -877,12 +969,14 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 
 double FixSPHCastWall::memory_usage()
 {
-  return (double) atom->nmax * 4 * sizeof(double) + (double) nmax_step * 11 * sizeof(double) +
+  return (double) atom->nmax * 4 * sizeof(double) + (double) nmax_step * 9 * sizeof(double) +
       (double) nmax_guard * 7 * sizeof(double) +
-      (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() + fneeded_.capacity() +
-                pidx_.capacity()) *
+      (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() +
+                fneeded_.capacity() + pidx_.capacity() + mark_int_.capacity() +
+                wstart_.capacity() + wfl_.capacity() + fidx_.capacity() + gw_.capacity() +
+                gf_.capacity()) *
       sizeof(int) +
-      (double) mark_.capacity();
+      (double) frec_.capacity() * sizeof(FluidRec) + (double) mark_.capacity();
 }
 
 /* ----------------------------------------------------------------------

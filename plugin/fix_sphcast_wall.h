@@ -51,7 +51,6 @@ class FixSPHCastWall : public Fix {
   double *surf;        // per atom: 1 for a first-layer wall particle (guard), migrates too
   int nmax_normal;
   double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3), listed pairs
-  double *fvol, *fpress;    // per step: m/rho and P of the fluid particles of the pairs
   double **vtilde;     // velocity used for the wall in the viscous term (no-slip)
   int nmax_step;
   int normals_ready;
@@ -68,6 +67,16 @@ class FixSPHCastWall : public Fix {
   std::vector<int> active_;     // owned wall particles with a fluid pair on any rank
   std::vector<int> pidx_;       // atoms pair sphcast packs (see pair_atoms())
   std::vector<char> mark_;
+  std::vector<int> mark_int_;
+  // the pairs grouped by wall particle (CSR, in needed_ order, each wall's pairs in list
+  // order): wfl_[wstart_[u] .. wstart_[u+1]) are indices into fneeded_ / frec_
+  std::vector<int> wstart_, wfl_, fidx_;
+  struct FluidRec {
+    double x[3], vol, P, rho, v[3];
+  };
+  std::vector<FluidRec> frec_;    // per step: the fluid particles of the pairs, packed
+  std::vector<int> gtouched_;    // guard: the rows of guardbuf written this step
+  std::vector<int> gw_, gf_;      // guard: the pairs that can come within 1.25 dx before the next build
   int full_step;                // a build or setup step: clear and set every wall particle
 
   int guard;              // guard yes|F: fluid put back onto the plane F dx above the nearest

@@ -68,7 +68,7 @@ static constexpr bool BASE_ONLY = false;
 
 PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     Pair(lmp), rho0(nullptr), c0(nullptr), mu(nullptr), B(nullptr), gamma(7.0), pb(0.0),
-    h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr),
+    h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), packed_step(-1),
     kernel_kind(KERNEL_CUBIC), visc_kind(VISC_LAMINAR), visc_alpha(0.0), diff_kind(DIFF_NONE),
     diff_delta(0.0), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
     wall_model(0), wall_noslip(0), wall_approach(0), wallbit(0), gvec(nullptr), have_g(0)
@@ -417,6 +417,7 @@ void PairSPHCast::precompute()
   const int *mask = atom->mask;
   const int wbit = wallfix ? wallbit : 0;
   const double *vpar = visc_kind == VISC_ARTIFICIAL ? c0 : mu;
+  packed_step = update->ntimestep;
   auto pack = [&](const int i) {
     const int t = type[i];
     if (!(rho[i] > 0.0))
@@ -613,6 +614,128 @@ void PairSPHCast::dispatch_corr(const Wall &wall)
 }
 
 /* ----------------------------------------------------------------------
+   pass 1 of the pair loops: the entries jlist[j0..j1) inside the support of i
+   (0 < r^2 < cut2; r^2 is a sum of squares, so > 0 is != 0), their indices compacted into
+   jb in list order; returns how many. With AVX-512VL four entries at a time: one 32-byte load
+   per position and a 4x4 transpose (no gather instructions: they are slow with current
+   microcode), a compress-store of the kept indices; the same result as the scalar loop.
+------------------------------------------------------------------------- */
+
+static inline __attribute__((always_inline)) int
+compact_support(const int *jlist, const int j0, const int j1, const PairSPHCast::Position *pos,
+                const double xi, const double yi, const double zi, const double cut2, int *jb)
+{
+  int n = 0;
+  int jj = j0;
+#if SPHCAST_AVX512
+  const __m256d vzero = _mm256_setzero_pd(), vcut2 = _mm256_set1_pd(cut2);
+  const __m128i vneighmask = _mm_set1_epi32(NEIGHMASK);
+  const __m256d wxi = _mm256_set1_pd(xi), wyi = _mm256_set1_pd(yi), wzi = _mm256_set1_pd(zi);
+  for (; jj + 4 <= j1; jj += 4) {
+    const __m128i jv =
+        _mm_and_si128(_mm_loadu_si128((const __m128i *) (jlist + jj)), vneighmask);
+    const __m256d a0 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 0)].x);
+    const __m256d a1 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 1)].x);
+    const __m256d a2 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 2)].x);
+    const __m256d a3 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 3)].x);
+    const __m256d t0 = _mm256_unpacklo_pd(a0, a1);    // x0 x1 z0 z1
+    const __m256d t1 = _mm256_unpackhi_pd(a0, a1);    // y0 y1 p0 p1
+    const __m256d t2 = _mm256_unpacklo_pd(a2, a3);    // x2 x3 z2 z3
+    const __m256d t3 = _mm256_unpackhi_pd(a2, a3);    // y2 y3 p2 p3
+    const __m256d X = _mm256_permute2f128_pd(t0, t2, 0x20);
+    const __m256d Y = _mm256_permute2f128_pd(t1, t3, 0x20);
+    const __m256d Z = _mm256_permute2f128_pd(t0, t2, 0x31);
+    const __m256d dx = _mm256_sub_pd(wxi, X);
+    const __m256d dy = _mm256_sub_pd(wyi, Y);
+    const __m256d dz = _mm256_sub_pd(wzi, Z);
+    const __m256d rsq = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const __mmask8 keep = _mm256_cmp_pd_mask(rsq, vcut2, _CMP_LT_OQ) &
+        _mm256_cmp_pd_mask(rsq, vzero, _CMP_GT_OQ);
+    _mm_mask_compressstoreu_epi32(jb + n, keep, jv);
+    n += __builtin_popcount((unsigned) keep);
+  }
+#endif
+  for (; jj < j1; jj++) {    // the scalar loop (the remainder after the AVX-512 one)
+    const int j = jlist[jj] & NEIGHMASK;
+    const double dx = xi - pos[j].x[0];
+    const double dy = yi - pos[j].x[1];
+    const double dz = zi - pos[j].x[2];
+    const double rsq = dx * dx + dy * dy + dz * dz;
+    jb[n] = j;
+    n += (rsq < cut2) & (rsq > 0.0);
+  }
+  return n;
+}
+
+/* ----------------------------------------------------------------------
+   the kernel sums of fix sphcast/integrate's reinit over this step's list (sphcast_physics
+   has the formula): for the atoms in the group bit, sum m_j W_ij, sum W_ij and
+   sum W_ij (x_j - x_i) over the pairs inside the support, added in list order into ks (owned
+   and, with newton, ghost rows); returns W(0). Reads the positions packed by this step's
+   compute() (valid_step() tells the fix): pass 1 of the force loop, then the sums.
+------------------------------------------------------------------------- */
+
+double PairSPHCast::reinit_sums(double **ks, const int bit)
+{
+  if (domain->dimension == 3)
+    return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<3>>(ks, bit)
+                                          : kernel_sums<CubicSpline<3>>(ks, bit);
+  return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<2>>(ks, bit)
+                                        : kernel_sums<CubicSpline<2>>(ks, bit);
+}
+
+template <class Kernel> double PairSPHCast::kernel_sums(double **ks, const int bit)
+{
+  Kernel W;
+  W.set_h(h_global);
+  const double cut2 = 4.0 * h_global * h_global;
+  const int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_pair;
+  const Position *const pos = pos_.data();
+  const Particle *const part = part_.data();
+  constexpr int CHUNK = 64;
+  alignas(64) int jb[CHUNK];
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const int *jlist = list->firstneigh[i];
+    const int jnum = list->numneigh[i];
+    const int ini = mask[i] & bit;
+    const double xi = pos[i].x[0], yi = pos[i].x[1], zi = pos[i].x[2];
+    const double mi = part[i].m;
+    for (int j0 = 0; j0 < jnum; j0 += CHUNK) {
+      const int n = compact_support(jlist, j0, std::min(jnum, j0 + CHUNK), pos, xi, yi, zi,
+                                    cut2, jb);
+      for (int k = 0; k < n; k++) {
+        const int j = jb[k];
+        const int inj = (mask[j] & bit) && (newton || j < nlocal);
+        if (!ini && !inj) continue;
+        const double d0 = pos[j].x[0] - xi, d1 = pos[j].x[1] - yi, d2 = pos[j].x[2] - zi;
+        const double w = W.w(std::sqrt(d0 * d0 + d1 * d1 + d2 * d2));
+        if (ini) {
+          double *s = ks[i];
+          s[0] += part[j].m * w;
+          s[1] += w;
+          s[2] += w * d0;
+          s[3] += w * d1;
+          s[4] += w * d2;
+        }
+        if (inj) {
+          double *s = ks[j];
+          s[0] += mi * w;
+          s[1] += w;
+          s[2] -= w * d0;
+          s[3] -= w * d1;
+          s[4] -= w * d2;
+        }
+      }
+    }
+  }
+  return W.w(0.0);
+}
+
+/* ----------------------------------------------------------------------
    kgc pre-pass: M_i = - sum_j V_j F_ij x_ij (x) x_ij over the pairs inside the support
    (fluid and wall neighbours alike; the ghosts' sums reverse-communicated under newton on),
    L_i = I + s (M_i^-1 - I) for the owned particles (Eigen: the inverse and the smallest
@@ -785,11 +908,6 @@ void PairSPHCast::eval(const Wall &wall)
   alignas(64) double fxb[CHUNK], fyb[CHUNK], fzb[CHUNK], dri[CHUNK], drj[CHUNK];
   alignas(64) double gwi[CHUNK], gwj[CHUNK], dvi[CHUNK], dvj[CHUNK];    // shifting only
 
-#if SPHCAST_AVX512
-  const __m256d vzero = _mm256_setzero_pd(), vcut2 = _mm256_set1_pd(cut2);
-  const __m128i vneighmask = _mm_set1_epi32(NEIGHMASK);
-#endif
-
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     const Particle &pi = part[i];
@@ -806,56 +924,12 @@ void PairSPHCast::eval(const Wall &wall)
     double gci[4] = {0.0, 0.0, 0.0, 0.0};
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
-#if SPHCAST_AVX512
-    const __m256d wxi = _mm256_set1_pd(xi), wyi = _mm256_set1_pd(yi), wzi = _mm256_set1_pd(zi);
-#endif
 
     for (int j0 = 0; j0 < jnum; j0 += CHUNK) {
       const int j1 = std::min(jnum, j0 + CHUNK);
 
-      // pass 1: compact the indices of the pairs inside the support (0 < r^2 < cut^2;
-      // r^2 is a sum of squares, so > 0 is != 0)
-      int n = 0;
-#if SPHCAST_AVX512
-      // four entries at a time: one 32-byte load per position and a 4x4 transpose
-      // (no gather instructions: they are slow with current microcode)
-      int jj = j0;
-      for (; jj + 4 <= j1; jj += 4) {
-        const __m128i jv = _mm_and_si128(
-            _mm_loadu_si128((const __m128i *) (jlist + jj)), vneighmask);
-        const __m256d a0 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 0)].x);
-        const __m256d a1 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 1)].x);
-        const __m256d a2 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 2)].x);
-        const __m256d a3 = _mm256_load_pd(pos[_mm_extract_epi32(jv, 3)].x);
-        const __m256d t0 = _mm256_unpacklo_pd(a0, a1);    // x0 x1 z0 z1
-        const __m256d t1 = _mm256_unpackhi_pd(a0, a1);    // y0 y1 p0 p1
-        const __m256d t2 = _mm256_unpacklo_pd(a2, a3);    // x2 x3 z2 z3
-        const __m256d t3 = _mm256_unpackhi_pd(a2, a3);    // y2 y3 p2 p3
-        const __m256d X = _mm256_permute2f128_pd(t0, t2, 0x20);
-        const __m256d Y = _mm256_permute2f128_pd(t1, t3, 0x20);
-        const __m256d Z = _mm256_permute2f128_pd(t0, t2, 0x31);
-        const __m256d dx = _mm256_sub_pd(wxi, X);
-        const __m256d dy = _mm256_sub_pd(wyi, Y);
-        const __m256d dz = _mm256_sub_pd(wzi, Z);
-        const __m256d rsq = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
-        const __mmask8 keep = _mm256_cmp_pd_mask(rsq, vcut2, _CMP_LT_OQ) &
-            _mm256_cmp_pd_mask(rsq, vzero, _CMP_GT_OQ);
-        _mm_mask_compressstoreu_epi32(jb + n, keep, jv);
-        n += __builtin_popcount((unsigned) keep);
-      }
-#else
-      int jj = j0;
-#endif
-      for (; jj < j1; jj++) {    // the scalar pass 1 (the remainder after the AVX-512 one)
-        const int j = jlist[jj] & NEIGHMASK;
-        const double dx = xi - pos[j].x[0];
-        const double dy = yi - pos[j].x[1];
-        const double dz = zi - pos[j].x[2];
-        const double rsq = dx * dx + dy * dy + dz * dz;
-        jb[n] = j;
-        n += (rsq < cut2) & (rsq > 0.0);
-      }
+      // pass 1: compact the indices of the pairs inside the support
+      const int n = compact_support(jlist, j0, j1, pos, xi, yi, zi, cut2, jb);
 
       // pass 2: the pair terms, one line per term
       for (int k = 0; k < n; k++) {

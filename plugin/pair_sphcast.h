@@ -49,6 +49,15 @@ class PairSPHCast : public Pair {
   double *shift_dx_ptr;   // owned by the fix
   double **gradc;
 
+  // the kernel sums of fix sphcast/integrate's reinit over this step's list, from the
+  // positions packed by this step's compute() (packed_step): returns W(0)
+  double reinit_sums(double **ks, int groupbit);
+  bigint packed_step;
+  struct alignas(32) Position {    // packed per step (see part_ below)
+    double x[3];
+    double pad;
+  };
+
  protected:
   enum { KERNEL_CUBIC = 0, KERNEL_WENDLAND = 1 };
   enum { VISC_NONE = 0, VISC_LAMINAR = 1, VISC_ARTIFICIAL = 2 };
@@ -71,10 +80,6 @@ class PairSPHCast : public Pair {
   // per-particle quantities packed once per step (owned + ghost) instead of six scattered
   // arrays: the positions alone (32 bytes, read for every list entry) and the rest in one
   // cache line (read only for the pairs inside the support)
-  struct alignas(32) Position {
-    double x[3];
-    double pad;
-  };
   struct alignas(64) Particle {
     double v[3];
     double P, irho, m;
@@ -87,6 +92,7 @@ class PairSPHCast : public Pair {
 
   void allocate();
   void precompute();
+  template <class Kernel> double kernel_sums(double **, int);
   int nmax_gradc;
 
   // dummy-particle walls, supplied by fix sphcast/wall
