@@ -51,6 +51,8 @@
 #include "update.h"
 
 #include <cmath>
+
+#include <Eigen/Dense>
 #include <cstring>
 #include <algorithm>
 #include <unordered_set>
@@ -130,7 +132,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
     normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
     comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
-    guard(0), guard_frac(0.0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS)
+    guard(0), guard_frac(0.0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS), kgc(0), nsum(6), kgc_used(0), kgc_tried(0)
 {
   const std::string cmd = "Fix sphcast/wall";
   if (narg < 4) utils::missing_cmd_args(FLERR, "fix sphcast/wall", error);
@@ -149,7 +151,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "model" && key != "slip" && key != "normals" && key != "velocity" &&
-        key != "continuity" && key != "guard")
+        key != "continuity" && key != "guard" && key != "kgc")
       error->all(FLERR, "{}: unknown keyword {}", cmd, key);
     const int need = key == "velocity" ? 3 : 1;
     if (iarg + need >= narg) error->all(FLERR, "{}: keyword {} needs {} value(s)", cmd, key, need);
@@ -184,6 +186,10 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
           error->all(FLERR, "{}: guard {} must be no, yes or a fraction of the spacing in "
                             "[0, 0.5]", cmd, val);
       }
+    } else if (key == "kgc") {
+      if (val == "no") kgc = 0;
+      else if (val == "yes") kgc = 1;
+      else error->all(FLERR, "{}: kgc {} must be yes or no", cmd, val);
     } else if (key == "velocity") {
       for (int k = 0; k < 3; k++) vwall[k] = parse_number(error, cmd, key, arg[iarg + 1 + k]);
       moving = (vwall[0] != 0.0 || vwall[1] != 0.0 || vwall[2] != 0.0);
@@ -197,10 +203,11 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   if (model == MODEL_PAPER && noslip)
     error->all(FLERR, "{}: slip no needs model adami (the paper's wall is free-slip)", cmd);
 
+  nsum = kgc ? NSUM_KGC : 6;
   comm_forward = 4;
-  comm_reverse = 7;
-  vector_flag = 1;    // f_ID[1]: guard corrections so far
-  size_vector = 1;
+  comm_reverse = std::max(7, nsum);
+  vector_flag = 1;    // f_ID[1]: guard corrections so far; [2]: kgc's share of the updates
+  size_vector = 2;
   extvector = 0;
   global_freq = 1;
   peratom_flag = 1;    // the normals, for dumps: f_ID[1..3]
@@ -329,11 +336,17 @@ void FixSPHCastWall::pre_force(int)
   int dim;
   const int kernel = *(int *) pair->extract("kernel", dim);
   if (domain->dimension == 3) {
-    if (kernel == 1) interpolate<WendlandC2<3>>();
-    else interpolate<CubicSpline<3>>();
+    if (kgc) {
+      if (kernel == 1) interpolate<WendlandC2<3>, true>();
+      else interpolate<CubicSpline<3>, true>();
+    } else if (kernel == 1) interpolate<WendlandC2<3>, false>();
+    else interpolate<CubicSpline<3>, false>();
   } else {
-    if (kernel == 1) interpolate<WendlandC2<2>>();
-    else interpolate<CubicSpline<2>>();
+    if (kgc) {
+      if (kernel == 1) interpolate<WendlandC2<2>, true>();
+      else interpolate<CubicSpline<2>, true>();
+    } else if (kernel == 1) interpolate<WendlandC2<2>, false>();
+    else interpolate<CubicSpline<2>, false>();
   }
 }
 
@@ -341,7 +354,7 @@ void FixSPHCastWall::pre_force(int)
    Shepard (CSPM) interpolation of eq. 8 over the wall-fluid pairs
 ------------------------------------------------------------------------- */
 
-template <class Kernel> void FixSPHCastWall::interpolate()
+template <class Kernel, bool KGC> void FixSPHCastWall::interpolate()
 {
   double **x = atom->x;
   double **vest = atom->vest;
@@ -379,13 +392,13 @@ template <class Kernel> void FixSPHCastWall::interpolate()
   const int nclear = newton ? nall : nlocal;
   if (full_step) {
     for (int i = 0; i < nclear; i++)
-      for (int k = 0; k < 6; k++) sums[i][k] = 0.0;
+      for (int k = 0; k < nsum; k++) sums[i][k] = 0.0;
   } else {
     for (const int b : needed_)
       if (b < nclear)
-        for (int k = 0; k < 6; k++) sums[b][k] = 0.0;
+        for (int k = 0; k < nsum; k++) sums[b][k] = 0.0;
     for (const int b : active_)
-      for (int k = 0; k < 6; k++) sums[b][k] = 0.0;
+      for (int k = 0; k < nsum; k++) sums[b][k] = 0.0;
   }
 
   // volume, pressure, position and velocity of each fluid particle of these pairs, once per
@@ -407,6 +420,7 @@ template <class Kernel> void FixSPHCastWall::interpolate()
 
   // the sums per wall particle over its pairs (the ones within 2h)
   const double cut2 = 4.0 * pair->h_global * pair->h_global;
+  [[maybe_unused]] const double ih = 1.0 / pair->h_global;
   const FluidRec *const fr = frec_.data();
   const int *const wfl = wfl_.data();
   const size_t nw = needed_.size();
@@ -418,6 +432,9 @@ template <class Kernel> void FixSPHCastWall::interpolate()
     if (!newton && b >= nlocal) continue;
     const double xb0 = x[b][0], xb1 = x[b][1], xb2 = x[b][2];
     double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
+    // kgc: the moments for the linear fit, offsets e = x_j - x_b in units of h
+    [[maybe_unused]] double m1[3] = {0.0, 0.0, 0.0}, m2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+                            mq[3] = {0.0, 0.0, 0.0};
     const int q1 = wstart_[u + 1];
     for (int q0 = wstart_[u]; q0 < q1; q0 += CHUNK) {
       // pass 1: the pairs inside the support (about a third of the listed ones: the rest are
@@ -446,6 +463,21 @@ template <class Kernel> void FixSPHCastWall::interpolate()
         s2 += Vw * f.v[0];
         s3 += Vw * f.v[1];
         s4 += Vw * f.v[2];
+        if constexpr (KGC) {
+          const double e0 = -d[0] * ih, e1 = -d[1] * ih, e2 = -d[2] * ih;
+          m1[0] += Vw * e0;
+          m1[1] += Vw * e1;
+          m1[2] += Vw * e2;
+          m2[0] += Vw * e0 * e0;
+          m2[1] += Vw * e0 * e1;
+          m2[2] += Vw * e0 * e2;
+          m2[3] += Vw * e1 * e1;
+          m2[4] += Vw * e1 * e2;
+          m2[5] += Vw * e2 * e2;
+          mq[0] += Vw * Pbj * e0;
+          mq[1] += Vw * Pbj * e1;
+          mq[2] += Vw * Pbj * e2;
+        }
       }
     }
     double *sb = sums[b];
@@ -455,6 +487,11 @@ template <class Kernel> void FixSPHCastWall::interpolate()
     sb[3] = s3;
     sb[4] = s4;
     sb[5] = (double) (q1 - wstart_[u]);    // listed pairs, in support or not
+    if constexpr (KGC) {
+      for (int k = 0; k < 3; k++) sb[6 + k] = m1[k];
+      for (int k = 0; k < 6; k++) sb[9 + k] = m2[k];
+      for (int k = 0; k < 3; k++) sb[15 + k] = mq[k];
+    }
   }
   if (newton) comm->reverse_comm(this);
 
@@ -472,7 +509,9 @@ template <class Kernel> void FixSPHCastWall::interpolate()
     const int tb = type[b];
     const TaitEOS eos{pair->rho0[tb], pair->B[tb], pair->gamma, pair->pb};
     if (sums[b][0] > 0.0) {
-      const double Pb = std::max(sums[b][1] / sums[b][0], eos.pb);    // no wall suction
+      double Pb = sums[b][1] / sums[b][0];    // Shepard
+      if constexpr (KGC) Pb = linear_fit(sums[b], Pb);
+      Pb = std::max(Pb, eos.pb);    // no wall suction
       // inverse EOS, kept finite under strong tension
       const double base = std::max((Pb - eos.pb) / eos.B + 1.0, 1.0e-3);
       rho[b] = eos.rho0 * std::pow(base, 1.0 / eos.gamma);
@@ -485,6 +524,49 @@ template <class Kernel> void FixSPHCastWall::interpolate()
   full_step = 0;
   comm_mode = COMM_STATE;
   comm->forward_comm(this, 4);
+}
+
+/* ----------------------------------------------------------------------
+   kgc yes: P_b from the first-order (linear) weighted least-squares fit of the fluid
+   values Q_j = P_j + rho_j g.(x_b - x_j) around x_b, the first-order CSPM:
+     [ S     m^T ] [ a ]   [ S_Q   ]      S = sum V W, m = sum V W e, M2 = sum V W e e^T,
+     [ m     M2  ] [ c ] = [ sum V W Q e ] e = (x_j - x_b) / h;  P_b = a
+   exact for a linear Q. Where the fluid does not surround the wall particle enough to fix
+   a gradient (the matrix, divided by S, has an eigenvalue below KGC_MIN: a wall particle
+   with a row of fluid or fewer) or the fluid fills less than KGC_SMIN of its kernel
+   (sum V W) it keeps the Shepard value. A wall particle sees fluid on one side only, so the
+   fit extrapolates and its matrix is never far from singular: for the first layer under a
+   fluid lattice, eigenvalues of 0.003-0.02 were measured (2D, h = 1.2 dx).
+------------------------------------------------------------------------- */
+
+double FixSPHCastWall::linear_fit(const double *sb, const double shepard)
+{
+  const double S = sb[0];
+  const int dim = domain->dimension;
+  kgc_tried++;
+  if (S < KGC_SMIN) return shepard;
+  if (dim == 3) {
+    Eigen::Matrix4d A;
+    A << S, sb[6], sb[7], sb[8], sb[6], sb[9], sb[10], sb[11], sb[7], sb[10], sb[12], sb[13],
+        sb[8], sb[11], sb[13], sb[14];
+    const Eigen::Matrix4d An = A / S;
+    const double lmin =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(An, Eigen::EigenvaluesOnly).eigenvalues()(0);
+    if (!(lmin > KGC_MIN)) return shepard;
+    const Eigen::Vector4d rhs(sb[1], sb[15], sb[16], sb[17]);
+    kgc_used++;
+    return A.ldlt().solve(rhs)(0);
+  }
+  Eigen::Matrix3d A;
+  A << S, sb[6], sb[7], sb[6], sb[9], sb[10], sb[7], sb[10], sb[12];
+  const Eigen::Matrix3d An = A / S;
+  const double lmin = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>()
+                          .computeDirect(An, Eigen::EigenvaluesOnly)
+                          .eigenvalues()(0);
+  if (!(lmin > KGC_MIN)) return shepard;
+  const Eigen::Vector3d rhs(sb[1], sb[15], sb[16]);
+  kgc_used++;
+  return A.ldlt().solve(rhs)(0);
 }
 
 /* ----------------------------------------------------------------------
@@ -580,9 +662,14 @@ void FixSPHCastWall::guard_step()
     for (int k = 0; k < 7; k++) guardbuf[j][k] = 0.0;
 }
 
-double FixSPHCastWall::compute_vector(int)
+double FixSPHCastWall::compute_vector(int n)
 {
-  return (double) nguard;
+  if (n == 0) return (double) nguard;
+  // kgc yes: the fraction of the wall-particle pressure updates so far (those with fluid in
+  // the support) that came from the linear fit, the rest being Shepard's
+  bigint mine[2] = {kgc_used, kgc_tried}, all[2] = {0, 0};
+  MPI_Allreduce(mine, all, 2, MPI_LMP_BIGINT, MPI_SUM, world);
+  return all[1] > 0 ? (double) all[0] / (double) all[1] : 0.0;
 }
 
 /* ----------------------------------------------------------------------
@@ -858,7 +945,7 @@ void FixSPHCastWall::grow_step_arrays()
     nmax_step = atom->nmax;
     memory->destroy(sums);
     memory->destroy(vtilde);
-    memory->create(sums, nmax_step, 6, "sphcast/wall:sums");
+    memory->create(sums, nmax_step, nsum, "sphcast/wall:sums");
     memory->create(vtilde, nmax_step, 3, "sphcast/wall:vtilde");
     for (int i = 0; i < nmax_step; i++) vtilde[i][0] = vtilde[i][1] = vtilde[i][2] = 0.0;
   }
@@ -944,7 +1031,7 @@ int FixSPHCastWall::pack_reverse_comm(int n, int first, double *buf)
     return m;
   }
   for (int i = first; i < first + n; i++)
-    for (int k = 0; k < 6; k++) buf[m++] = sums[i][k];
+    for (int k = 0; k < nsum; k++) buf[m++] = sums[i][k];
   return m;
 }
 
@@ -964,7 +1051,7 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
     return;
   }
   for (int i = 0; i < n; i++)
-    for (int k = 0; k < 6; k++) sums[list[i]][k] += buf[m++];
+    for (int k = 0; k < nsum; k++) sums[list[i]][k] += buf[m++];
 }
 
 double FixSPHCastWall::memory_usage()

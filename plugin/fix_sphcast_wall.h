@@ -86,11 +86,18 @@ class FixSPHCastWall : public Fix {
   double **guardbuf;      // per atom: close walls, walls above it, r2, s, n of the nearest
   int nmax_guard;
   int rev_mode;
+  int kgc;                // kgc yes: P_b by the first-order (linear) CSPM fit, else Shepard
+  int nsum;               // columns of sums: 6, or NSUM_KGC with kgc (the fit's moments)
+  enum { NSUM_KGC = 18 };
+  static constexpr double KGC_MIN = 1.0e-3;    // smallest eigenvalue of the fit matrix / S
+  static constexpr double KGC_SMIN = 0.05;     // smallest sum V W for the fit
+  bigint kgc_used, kgc_tried;    // this rank: wall particles set by the fit, and tried
 
   void build_pairs();
   void set_normals();
   void auto_normals();
-  template <class Kernel> void interpolate();
+  template <class Kernel, bool KGC> void interpolate();
+  double linear_fit(const double *, double);
   void grow_step_arrays();
   void guard_step();
   void set_surface();
