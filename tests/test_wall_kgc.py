@@ -23,15 +23,18 @@ B = RHO0 * C0**2 / 7.0
 
 
 def _first_layer_error(tmp_path, kgc: str, dim: int = 2, nprocs: int = 1,
-                       procs: str = "* * *") -> tuple[float, float, str]:
-    out = tmp_path / f"wall_{kgc}_{dim}_{nprocs}.dump"
+                       procs: str = "* * *", side: str = "floor") -> tuple[float, float, str]:
+    out = tmp_path / f"wall_{kgc}_{dim}_{nprocs}_{side}.dump"
     p = run_lmp_cli(DECKS / "wall_kgc.lmp", {"kgc": kgc, "dim": dim, "out": out,
-                                              "procs": procs}, nprocs=nprocs, cwd=tmp_path)
+                                              "procs": procs, "side": side},
+                    nprocs=nprocs, cwd=tmp_path)
     d = read_dump_sorted(out)
     P = B * ((d["c_rr"] / RHO0) ** 7 - 1.0)
     exact = P0 + GX * d["x"] + GY * d["y"]
-    # first layer (centres at y = -dx/2), away from the side ends of the floor
-    m = (np.abs(d["y"] + 0.5 * DX) < 1e-9) & (d["x"] > 4 * DX) & (d["x"] < 0.3 - 4 * DX)
+    # first layer (centres at y = -dx/2, or the ceiling's at H - 3 dx + dx/2), away from the
+    # side ends of the wall
+    y1 = -0.5 * DX if side == "floor" else 0.1 - 2.5 * DX
+    m = (np.abs(d["y"] - y1) < 1e-9) & (d["x"] > 4 * DX) & (d["x"] < 0.3 - 4 * DX)
     assert m.sum() >= 20
     err = np.abs(P[m] - exact[m]) / P0
     share = [s for s in p.stdout.splitlines() if s.startswith("kgc share")][-1].split()[-1]
@@ -55,9 +58,13 @@ def test_linear_field_exact_with_kgc_3d(tmp_path):
     assert err < 1e-10
 
 
-def test_linear_field_exact_with_kgc_2_ranks(tmp_path):
-    # the cut at x = 0.15 through the floor: wall particles with fluid pairs on both ranks
-    err, _, share = _first_layer_error(tmp_path, "yes", nprocs=2, procs="2 1 1")
+@pytest.mark.parametrize("side", ["floor", "ceiling"])
+def test_linear_field_exact_with_kgc_2_ranks(tmp_path, side):
+    # the cut at x = 0.15 through the wall: wall particles with fluid pairs on both ranks.
+    # Under the ceiling the pairs with fluid across the cut are kept by the fluid's rank
+    # (newton on: the lower atom's), so the fit's moments need the reverse communication
+    # (checked: it fails when they are not sent)
+    err, _, share = _first_layer_error(tmp_path, "yes", nprocs=2, procs="2 1 1", side=side)
     assert err < 1e-10
     assert abs(float(share) - 0.5) < 1e-12
 
