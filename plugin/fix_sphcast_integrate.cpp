@@ -53,7 +53,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
     shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1),
-    kernel_kind(0), nmax_sum(0), rsum(nullptr), vec_step(-1)
+    nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
   vector_flag = 1;
@@ -190,11 +190,6 @@ void FixSPHCastIntegrate::init()
   if (!rho0 || !c0 || !mu || !hp)
     error->all(FLERR, "Fix sphcast/integrate: pair sphcast does not provide rho0, c0, mu, h");
   h = *hp;
-  if (reinit_on) {
-    auto *kk = (int *) pair->extract("kernel", dim);
-    if (!kk) error->all(FLERR, "Fix sphcast/integrate: pair sphcast does not provide its kernel");
-    kernel_kind = *kk;
-  }
 
   if (shift_on) {
     // particle spacing from the particle volume m / rho0, averaged over the group
@@ -345,16 +340,13 @@ void FixSPHCastIntegrate::reinit_density()
   for (int i = 0; i < nall; i++)
     if (gmask[i] & groupbit)
       for (int k = 0; k < 5; k++) rsum[i][k] = 0.0;
-  double w0;    // W(0), the particle's own term of its kernel sum
+  // the sums over the pair style's list, from the positions it packed for this step's forces
+  // (pass 1 of its force loop, then the sums); W(0) is the particle's own term
   auto *sp = dynamic_cast<PairSPHCast *>(pair);
-  if (sp && sp->packed_step == update->ntimestep && !update->setupflag)
-    w0 = sp->reinit_sums(rsum, groupbit);    // pass 1 of the force loop (SIMD), then the sums
-  else if (domain->dimension == 3)
-    w0 = kernel_kind == 1 ? reinit_sums<sphcast::WendlandC2<3>>()
-                          : reinit_sums<sphcast::CubicSpline<3>>();
-  else
-    w0 = kernel_kind == 1 ? reinit_sums<sphcast::WendlandC2<2>>()
-                          : reinit_sums<sphcast::CubicSpline<2>>();
+  if (!sp || sp->packed_step != update->ntimestep)
+    error->all(FLERR, "Fix sphcast/integrate: reinit needs pair sphcast's forces of step {} "
+                      "(is 'pair_modify compute no' set?)", update->ntimestep);
+  const double w0 = sp->reinit_sums(rsum, groupbit);
   if (force->newton_pair) comm->reverse_comm(this);
 
   double *rho = atom->rho;
@@ -376,54 +368,6 @@ void FixSPHCastIntegrate::reinit_density()
     const double target = std::max(S, reinit_floor * rho0[type[i]]);
     if (target < rho[i] || S > rho[i]) rho[i] += theta * (target - rho[i]);
   }
-}
-
-// the sums of reinit over the pair style's half list; returns W(0)
-template <class Kernel> double FixSPHCastIntegrate::reinit_sums()
-{
-  Kernel W;
-  W.set_h(h);
-  NeighList *list = pair->list;
-  if (!list) return W.w(0.0);
-  const double cut2 = 4.0 * h * h;
-  double **x = atom->x;
-  const double *rmass = atom->rmass;
-  const double *mass = atom->mass;
-  const int *type = atom->type;
-  const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  const int newton = force->newton_pair;
-  for (int ii = 0; ii < list->inum; ii++) {
-    const int i = list->ilist[ii];
-    const int *jlist = list->firstneigh[i];
-    const int jnum = list->numneigh[i];
-    const int in_i = mask[i] & groupbit;
-    const double mi = rmass ? rmass[i] : mass[type[i]];
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      const double d0 = x[j][0] - x[i][0], d1 = x[j][1] - x[i][1], d2 = x[j][2] - x[i][2];
-      const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-      if (r2 >= cut2) continue;
-      const double w = W.w(std::sqrt(r2));
-      if (in_i) {
-        double *s = rsum[i];
-        s[0] += (rmass ? rmass[j] : mass[type[j]]) * w;
-        s[1] += w;
-        s[2] += w * d0;
-        s[3] += w * d1;
-        s[4] += w * d2;
-      }
-      if ((mask[j] & groupbit) && (newton || j < nlocal)) {
-        double *s = rsum[j];
-        s[0] += mi * w;
-        s[1] += w;
-        s[2] -= w * d0;
-        s[3] -= w * d1;
-        s[4] -= w * d2;
-      }
-    }
-  }
-  return W.w(0.0);
 }
 
 /* ----------------------------------------------------------------------

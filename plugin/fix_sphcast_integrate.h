@@ -66,11 +66,9 @@ class FixSPHCastIntegrate : public Fix {
   int reinit_on;
   double reinit_theta, reinit_eps, reinit_floor;
   int reinit_every;
-  int kernel_kind;
   int nmax_sum;
   double **rsum;    // per owned + ghost atom: kernel sum, W sum, first moment (3)
   void reinit_density();
-  template <class Kernel> double reinit_sums();
 
   bigint vec_step;
   double vec[3];

@@ -50,9 +50,9 @@
 #include "neighbor.h"
 #include "update.h"
 
-#include <cmath>
-
 #include <Eigen/Dense>
+
+#include <cmath>
 #include <cstring>
 #include <algorithm>
 #include <unordered_set>
@@ -723,7 +723,7 @@ void FixSPHCastWall::build_pairs()
 
   // the pairs grouped by wall particle (a counting sort, stable: each wall's pairs keep the
   // list order, so its sums add up in the same order as a pass over pw_ would)
-  std::vector<int> &widx = mark_int_;
+  std::vector<int> &widx = widx_;
   widx.assign(nall, -1);
   fidx_.assign(nall, -1);
   for (size_t u = 0; u < needed_.size(); u++) widx[needed_[u]] = (int) u;
@@ -1059,7 +1059,7 @@ double FixSPHCastWall::memory_usage()
   return (double) atom->nmax * 4 * sizeof(double) + (double) nmax_step * 9 * sizeof(double) +
       (double) nmax_guard * 7 * sizeof(double) +
       (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() +
-                fneeded_.capacity() + pidx_.capacity() + mark_int_.capacity() +
+                fneeded_.capacity() + pidx_.capacity() + widx_.capacity() +
                 wstart_.capacity() + wfl_.capacity() + fidx_.capacity() + gw_.capacity() +
                 gf_.capacity()) *
       sizeof(int) +

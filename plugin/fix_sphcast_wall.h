@@ -67,10 +67,10 @@ class FixSPHCastWall : public Fix {
   std::vector<int> active_;     // owned wall particles with a fluid pair on any rank
   std::vector<int> pidx_;       // atoms pair sphcast packs (see pair_atoms())
   std::vector<char> mark_;
-  std::vector<int> mark_int_;
+  std::vector<int> widx_, fidx_;    // build scratch: position of an atom in needed_ / fneeded_
   // the pairs grouped by wall particle (CSR, in needed_ order, each wall's pairs in list
   // order): wfl_[wstart_[u] .. wstart_[u+1]) are indices into fneeded_ / frec_
-  std::vector<int> wstart_, wfl_, fidx_;
+  std::vector<int> wstart_, wfl_;
   struct FluidRec {
     double x[3], vol, P, rho, v[3];
   };
