@@ -267,6 +267,21 @@ void FixSPHCastInlet::init()
   if (!atom->mass_setflag || !atom->mass_setflag[itype])
     error->all(FLERR, "Fix sphcast/inlet: mass of type {} is not set", itype);
   if (atom->tag_enable == 0) error->all(FLERR, "Fix sphcast/inlet needs atom IDs");
+  if (nbuffer > 0) {
+    // a buffer particle is moved by this fix alone until it crosses the patch: one that is
+    // also in the group (e.g. 'group metal type 1' redone after read_restart, which brings
+    // the groups back by itself) would be moved twice and integrated without its state
+    bigint nboth = 0, nall = 0;
+    for (int i = 0; i < atom->nlocal; i++)
+      if ((atom->mask[i] & bufbit) && (atom->mask[i] & groupbit)) nboth++;
+    MPI_Allreduce(&nboth, &nall, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    if (nall > 0)
+      error->all(FLERR,
+                 "Fix sphcast/inlet: {} particles of its buffer group {}_buffer are also in "
+                 "its group {} (a group command after read_restart? the restart file brings "
+                 "the groups back; define them only for a new run)",
+                 nall, id, group->names[igroup]);
+  }
 }
 
 /* ---------------------------------------------------------------------- */

@@ -265,7 +265,12 @@ void FixSPHCastIntegrate::initial_integrate(int)
   const int nlocal = atom->nlocal;
 
   for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
+    if (!(mask[i] & groupbit)) {
+      // not integrated: its force-time density is its density (so an atom that joins the
+      // group later, e.g. by a group command between runs, continues from a valid one)
+      rho_star[i] = rho[i];
+      continue;
+    }
     const double dtfm = dtf / (rmass ? rmass[i] : mass[type[i]]);
     v[i][0] += dtfm * f[i][0];
     v[i][1] += dtfm * f[i][1];

@@ -4,8 +4,10 @@
         [--steps 100] [--repeat 4] [--np 1] [--restart restart.a]
 
 RUNDIR is an output folder of ``sphcast fill inputs/casting/plate -var dx 0.001`` (its
-restart file, data and cavity.region). Each build is loaded with ``plugin load`` through the
-``lammps`` Python module (which, unlike ``lmp``, loads no plugin by itself), the builds are
+restart file, data and cavity.region). Each build runs through the ``lammps`` Python module
+with ``SPHCAST_PLUGIN_DIR`` pointing at a folder that holds it as ``sphcastplugin.so``
+(importing ``lammps`` puts the ``lammps.plugins`` entry point, which reads that variable, on
+``LAMMPS_PLUGIN_PATH``; a ``plugin load`` after that would be ignored), the builds are
 alternated (the order rotated every repeat) so the machine's noise hits them alike, and the
 medians of LAMMPS' Pair, Neigh, Comm and Modify sections are printed. Every run writes its
 final x, v, rho with 17 digits; the script says whether the builds' final states are
@@ -31,8 +33,6 @@ boundary f f f
 read_restart {restart}
 fix nrm all property/atom d2_normal 3
 include {run}/cavity.region
-group metal type 1
-group wall type 2
 variable h equal 1.2*{dx}
 pair_style sphcast kernel cubic diffusion molteni 0.1
 pair_coeff * * 2371 10 1.6e-3 ${{h}}
@@ -56,7 +56,6 @@ import sphcast
 sphcast.load_mpi()
 import lammps
 l = lammps.lammps(cmdargs=['-log', {log!r}, '-screen', 'none'])
-l.command('plugin load {so}')
 l.file({deck!r})
 """
 
@@ -74,7 +73,12 @@ def main(argv=None) -> int:
     builds = dict(b.split("=", 1) for b in a.builds.split(","))
     tmp = Path(tempfile.mkdtemp(prefix="sphcast_ab_"))
     res: dict[str, dict[str, list[float]]] = {k: {} for k in builds}
-    env = dict(os.environ, LAMMPS_PLUGIN_PATH="")
+    dirs = {}
+    for name, so in builds.items():    # each build as <tmp>/<name>/sphcastplugin.so
+        d = tmp / name
+        d.mkdir()
+        (d / "sphcastplugin.so").symlink_to(Path(so).resolve())
+        dirs[name] = d
     mpi = [str(Path(sys.executable).parent / "mpiexec"), "-np", str(a.np)] if a.np > 1 else []
     for r in range(a.repeat):
         items = list(builds.items())
@@ -84,14 +88,18 @@ def main(argv=None) -> int:
             deck.write_text(DECK.format(restart=a.run / a.restart, run=a.run, dx=a.dx,
                                         steps=a.steps, dump=tmp / f"{name}.dump"))
             log = tmp / f"{name}.{r}.log"
-            code = RUNNER.format(log=str(log), so=so, deck=str(deck))
+            code = RUNNER.format(log=str(log), deck=str(deck))
+            env = dict(os.environ, LAMMPS_PLUGIN_PATH="", SPHCAST_PLUGIN_DIR=str(dirs[name]))
             subprocess.run(mpi + [sys.executable, "-c", code], check=True, env=env)
             txt = log.read_text()
+            if f"Loaded 1 plugins from {dirs[name]}" not in txt:
+                raise SystemExit(f"build {name}: {so} was not the plugin loaded (see {log})")
             for sec in ("Pair", "Neigh", "Comm", "Modify"):
                 m = re.findall(rf"^{sec}\s*\|\s*[0-9.eE+-]+\s*\|\s*([0-9.eE+-]+)", txt, re.M)
                 res[name].setdefault(sec, []).append(float(m[0]))
     for name in builds:
-        print(name, " ".join(f"{s} {statistics.median(v):.3f}" for s, v in res[name].items()))
+        print(name, " ".join(f"{s} {statistics.median(v):.3f}" for s, v in res[name].items()),
+              "| Pair each:", " ".join(f"{t:.2f}" for t in res[name]["Pair"]))
     names = list(builds)
     same = all(filecmp.cmp(tmp / f"{names[0]}.dump", tmp / f"{n}.dump", shallow=False)
                for n in names[1:])

@@ -298,3 +298,11 @@ def test_inlet_normal_of_huge_or_tiny_components(scale):
     l.close()
     assert len(v) > 0
     assert np.allclose(v, 40.0 * np.array([1.0, 0.0, -1.0]) / np.sqrt(2.0), rtol=1e-14, atol=0)
+
+
+def test_reinit_needs_this_steps_pair_forces():
+    """reinit's kernel sums come from pair sphcast's pass of the same step: with the pair
+    switched off (pair_modify compute no) the fix stops with a clear message, not stale sums."""
+    expect_error(PAIR + ["pair_modify compute no",
+                         "fix int all sphcast/integrate reinit 0.02", "timestep 1e-5", "run 3"],
+                 ["Fix sphcast/integrate", "reinit", "pair sphcast", "pair_modify compute no"])

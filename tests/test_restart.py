@@ -4,7 +4,7 @@ the same trajectory as one run (fix sphcast/integrate stores the force-time pred
 import numpy as np
 import pytest
 
-from conftest import DECKS, INPUTS, gather, lmp
+from conftest import DECKS, INPUTS, expect_error, gather, lmp
 
 DECK = DECKS / "in.random_block"
 TAIL = [  # what a deck re-specifies after read_restart (pair styles carry no restart info)
@@ -167,7 +167,7 @@ def test_restart_with_inlet_200_steps(tmp_path):
     l = lmp()
     for c in first + ["run 200"]:
         l.command(c)
-    ref = full_state(l) + [gather(l, "id", 1), counters(l), np.array([l.get_thermo("time")])]
+    ref = full_state(l) + [np.array(l.gather_atoms("id", 0, 1), dtype=float), counters(l), np.array([l.get_thermo("time")])]
     l.close()
 
     rf = str(tmp_path / "inlet.restart")
@@ -180,8 +180,60 @@ def test_restart_with_inlet_200_steps(tmp_path):
     l.command(f"read_restart {rf}")
     for c in tail + ["run 100"]:
         l.command(c)
-    got = full_state(l) + [gather(l, "id", 1), counters(l), np.array([l.get_thermo("time")])]
+    got = full_state(l) + [np.array(l.gather_atoms("id", 0, 1), dtype=float), counters(l), np.array([l.get_thermo("time")])]
     l.close()
     assert 0 < n100 < len(ref[0])    # layers entered before and after the restart
     assert len(got[0]) == len(ref[0])
     close(ref, got)
+
+
+def _inlet_buffer_deck(dx=0.001, h=0.0013, c0=10.0):
+    setup = [
+        "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
+        "region box block -0.006 0.006 -0.006 0.006 -0.04 0.006", "create_box 1 box",
+        f"mass 1 {1000.0 * dx**3!r}"]
+    tail = ["pair_style sphcast kernel wendland", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
+            f"neighbor {0.3 * dx!r} bin", "neigh_modify every 1 delay 0 check yes",
+            "fix grav metal gravity 9.81 vector 0 0 -1",
+            "fix int metal sphcast/integrate dt/cfl 0.25",
+            f"fix in metal sphcast/inlet 1 dx {dx} shape disc 0 0 0 0 0 -1 0.004 velocity 0.4 "
+            "buffer 2"]
+    return setup + [f"timestep {0.25 * h / c0!r}", "group metal type 1"] + tail, tail
+
+
+def test_restart_mid_pour_with_buffer(tmp_path):
+    """A restart in the middle of a pour through an inlet with a buffer (particles that exist
+    ahead of schedule, outside the fix group, until they cross the patch) continues exactly:
+    200 steps straight against 100 + restart + 100, to 1e-12. The groups come back with the
+    restart file; a deck that redoes 'group metal type 1' after read_restart would put the
+    buffer into the integrated group: that is an ERROR naming fix sphcast/inlet and the buffer
+    group, not NaN densities (before the check it stopped with 'atom ... has density -nan')."""
+    first, tail = _inlet_buffer_deck()
+    l = lmp()
+    for c in first + ["run 200"]:
+        l.command(c)
+    ref = full_state(l) + [np.array(l.gather_atoms("id", 0, 1), dtype=float), np.array([l.get_thermo("time")])]
+    nref = l.get_natoms()
+    l.close()
+
+    rf = str(tmp_path / "buffer.restart")
+    l = lmp()
+    for c in first + ["run 100", f"write_restart {rf}"]:
+        l.command(c)
+    l.command("variable nbuf equal count(in_buffer)")
+    nbuf = l.extract_variable("nbuf", None, 0)
+    l.close()
+    assert nbuf > 0    # the buffer exists at the restart
+
+    l = lmp()
+    l.command(f"read_restart {rf}")
+    for c in tail + ["run 100"]:
+        l.command(c)
+    got = full_state(l) + [np.array(l.gather_atoms("id", 0, 1), dtype=float), np.array([l.get_thermo("time")])]
+    l.close()
+    assert len(got[0]) == nref
+    close(ref, got)
+    assert np.array_equal(ref[4], np.arange(1, nref + 1))    # the IDs, gathered as integers
+
+    expect_error([f"read_restart {rf}", "group metal type 1"] + tail + ["run 10"],
+                 ["Fix sphcast/inlet", "in_buffer", "group metal", "read_restart"])
