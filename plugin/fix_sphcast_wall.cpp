@@ -129,7 +129,7 @@ WallLattice wall_lattice(LAMMPS *lmp, int groupbit, double dx)
 /* ---------------------------------------------------------------------- */
 
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), normals_auto(1), moving(0),
+    Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), tension(0), normals_auto(1), moving(0),
     normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
     comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
     guard(0), guard_frac(0.0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS), kgc(0), nsum(6), kgc_used(0), kgc_tried(0)
@@ -151,7 +151,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "model" && key != "slip" && key != "normals" && key != "velocity" &&
-        key != "continuity" && key != "guard" && key != "kgc")
+        key != "continuity" && key != "guard" && key != "kgc" && key != "tension")
       error->all(FLERR, "{}: unknown keyword {}", cmd, key);
     const int need = key == "velocity" ? 3 : 1;
     if (iarg + need >= narg) error->all(FLERR, "{}: keyword {} needs {} value(s)", cmd, key, need);
@@ -186,6 +186,10 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
           error->all(FLERR, "{}: guard {} must be no, yes or a fraction of the spacing in "
                             "[0, 0.5]", cmd, val);
       }
+    } else if (key == "tension") {
+      if (val == "no") tension = 0;
+      else if (val == "yes") tension = 1;
+      else error->all(FLERR, "{}: tension {} must be yes or no", cmd, val);
     } else if (key == "kgc") {
       if (val == "no") kgc = 0;
       else if (val == "yes") kgc = 1;
@@ -910,6 +914,7 @@ void *FixSPHCastWall::extract(const char *str, int &dim)
   if (strcmp(str, "wall/model") == 0) return (void *) &model;
   if (strcmp(str, "wall/noslip") == 0) return (void *) &noslip;
   if (strcmp(str, "wall/approach") == 0) return (void *) &approach;
+  if (strcmp(str, "wall/tension") == 0) return (void *) &tension;
   dim = 2;
   if (strcmp(str, "wall/normal") == 0) return (void *) normal;
   if (strcmp(str, "wall/vtilde") == 0) return (void *) vtilde;

@@ -42,6 +42,7 @@ class FixSPHCastWall : public Fix {
  protected:
   int fluidgroup, fluidbit;
   int model, noslip, approach;
+  int tension;    // 1: the fluid's tension enters the fluid-wall pressure term (walls may pull)
   int normals_auto;
   std::string normals_name;
   double vwall[3];

@@ -71,7 +71,7 @@ PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), packed_step(-1),
     kernel_kind(KERNEL_CUBIC), visc_kind(VISC_LAMINAR), visc_alpha(0.0), diff_kind(DIFF_NONE),
     diff_delta(0.0), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
-    wall_model(0), wall_noslip(0), wall_approach(0), wallbit(0), gvec(nullptr), have_g(0)
+    wall_model(0), wall_noslip(0), wall_approach(0), wall_tension(0), wallbit(0), gvec(nullptr), have_g(0)
 {
   kgc_on = tensile_on = 0;
   tensile_n = 4;
@@ -335,6 +335,7 @@ void PairSPHCast::init_style()
     wall_model = *(int *) ifix->extract("wall/model", dim);
     wall_noslip = *(int *) ifix->extract("wall/noslip", dim);
     wall_approach = *(int *) ifix->extract("wall/approach", dim);
+    wall_tension = *(int *) ifix->extract("wall/tension", dim);
     wallbit = ifix->groupbit;
   }
 
@@ -870,6 +871,7 @@ void PairSPHCast::eval(const Wall &wall)
   Visc visc;
   init_policy(visc);
   const double cut2 = 4.0 * h_global * h_global;
+  const double pfloor = wall_tension ? -HUGE_VAL : pb;    // the fluid's P in the wall term
   Shift shift;
   Diff diff;
   init_policy(diff);
@@ -975,11 +977,12 @@ void PairSPHCast::eval(const Wall &wall)
             gf.dx[1] = s * g.dx[1];
             gf.dx[2] = s * g.dx[2];
             const double vfb[3] = {s * vij[0], s * vij[1], s * vij[2]};
-            // a wall pushes and never pulls: the fluid's tension (P < pb) is left out of the
-            // wall term, or metal stretched below rho0 (a falling stream) is drawn into it
-            const WallTerms t = wall.terms(visc, gf, vfb, pf.m, pw.m, std::max(pf.P, pb), pw.P,
-                                           pf.vpar,
-                                           pw.vpar, pf.irho, pw.irho, iwall ? i : j, pf.v);
+            // a wall pushes and never pulls (fix sphcast/wall tension no, the default): the
+            // fluid's tension (P < pb) is left out of the wall term, or metal stretched below
+            // rho0 (a falling stream) is drawn into it; tension yes keeps it (Adami's form)
+            const WallTerms t =
+                wall.terms(visc, gf, vfb, pf.m, pw.m, std::max(pf.P, pfloor), pw.P, pf.vpar,
+                           pw.vpar, pf.irho, pw.irho, iwall ? i : j, pf.v);
             // force on i: +t.f if i is the fluid, -t.f if i is the wall
             fxb[k] = s * t.f[0];
             fyb[k] = s * t.f[1];

@@ -97,7 +97,7 @@ class PairSPHCast : public Pair {
 
   // dummy-particle walls, supplied by fix sphcast/wall
   class Fix *wallfix;
-  int wall_model, wall_noslip, wall_approach, wallbit;
+  int wall_model, wall_noslip, wall_approach, wall_tension, wallbit;
 
   // g of fix gravity for the hydrostatic part of diffusion fourtakas, read as
   // fix sphcast/wall reads it (the value of the last force call at setup)

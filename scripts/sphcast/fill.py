@@ -111,10 +111,39 @@ def _clock(s: float) -> str:
     return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
 
 
+def restart_step(path: Path) -> int:
+    """The time step a LAMMPS restart file was written at (read by LAMMPS; -1 when the file
+    cannot be read, e.g. cut short by the interruption)."""
+    from . import lammps as make_lammps
+
+    try:
+        l = make_lammps()
+        try:
+            l.command(f"read_restart {path}")
+            return int(l.get_thermo("step"))
+        finally:
+            l.close()
+    except Exception:
+        return -1
+
+
+def newest_restart(out: Path) -> Path:
+    """restart.a or restart.b of an output folder, whichever holds the later step (the deck
+    writes them in turn every ``rsteps`` steps; one may be cut short by the interruption,
+    then the other)."""
+    cands = [(restart_step(out / n), out / n) for n in ("restart.a", "restart.b")
+             if (out / n).exists()]
+    cands = [c for c in cands if c[0] >= 0]
+    if not cands:
+        raise FillError(f"--resume: no readable restart.a or restart.b in {out}")
+    return max(cands)[1]
+
+
 def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1,
-             progress: bool = True) -> int:
+             progress: bool = True, append: bool = False) -> int:
     """Run the deck with ``-var out OUT``; return LAMMPS' exit status. Thermo lines with
-    Time and c_fill[1] columns update the progress bar."""
+    Time and c_fill[1] columns update the progress bar. ``append``: a resumed run (the
+    screen copy is appended to)."""
     from . import lmp_command, lmp_env
 
     out.mkdir(parents=True, exist_ok=True)
@@ -146,7 +175,7 @@ def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1
     bar = Progress() if progress else None
     tend = None
     cols = None
-    screen = open(out / "screen.txt", "w")
+    screen = open(out / "screen.txt", "a" if append else "w")
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=env, bufsize=1)
     try:
@@ -236,7 +265,13 @@ def read_fill(out: Path) -> np.ndarray:
     if not p.exists():
         raise FillError(f"{p}: missing (did the run start?)")
     a = np.loadtxt(p, comments="#", ndmin=2)
-    return a
+    # a resumed run (sphcast fill --resume) appends from the step of its restart file: the
+    # rows an interrupted run wrote after that step are superseded by the resumed ones
+    keep = np.ones(len(a), dtype=bool)
+    for k in range(1, len(a)):
+        if a[k, 0] <= a[k - 1, 0]:
+            keep[:k] &= a[:k, 0] < a[k, 0]
+    return a[keep]
 
 
 def frame_times(out: Path, frames) -> np.ndarray:
@@ -567,6 +602,9 @@ def add_parser(sub) -> None:
     p.add_argument("--pictures-only", action="store_true",
                    help="only remake the pictures of an existing output folder")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run of this output folder from its newest "
+                        "restart file (restart.a / restart.b); give the same -var values")
 
 
 def main(args) -> int:
@@ -584,10 +622,19 @@ def main(args) -> int:
                                 f"(it has: {', '.join(sorted(dvars))})")
         dx = float(variables.get("dx", dvars.get("dx", "nan")))
         q = float(variables.get("Q", dvars.get("Q", "nan")))
+        if args.resume and not args.pictures_only:
+            if "resume" not in dvars or "rfile" not in dvars:
+                raise FillError(f"--resume: the deck {deck.name} has no variables resume, rfile")
+            rst = newest_restart(out)
+            variables["resume"] = "yes"
+            variables["rfile"] = str(rst)
+            print(f"sphcast fill: resuming from {rst} (step {restart_step(rst)})",
+                  file=sys.stderr)
         if not args.pictures_only:
             print(f"sphcast fill: {deck} -> {out}" + (f" on {args.np} ranks" if args.np > 1 else ""),
                   file=sys.stderr)
-            rc = run_case(deck, out, variables, args.np, progress=not args.quiet)
+            rc = run_case(deck, out, variables, args.np, progress=not args.quiet,
+                          append=args.resume)
             if rc != 0:
                 raise FillError(f"LAMMPS stopped with status {rc}; see {out / 'log.lammps'}")
         if not args.no_pictures:
