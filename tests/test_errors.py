@@ -176,6 +176,8 @@ WALL_CASES = [
     ("fix w wall sphcast/wall fluid velocity 1 0", ["Fix sphcast/wall", "velocity", "3 value"]),
     ("fix w wall sphcast/wall fluid velocity 1 0 fast", ["Fix sphcast/wall", "velocity", "fast"]),
     ("fix w wall sphcast/wall fluid friction 0.3", ["Fix sphcast/wall", "unknown keyword", "friction"]),
+    ("fix w wall sphcast/wall fluid tension maybe", ["Fix sphcast/wall", "tension", "maybe"]),
+    ("fix w wall sphcast/wall fluid tension", ["Fix sphcast/wall", "tension", "needs"]),
     ("fix w wall sphcast/wall fluid velocity 0 0 1", ["Fix sphcast/wall", "vz", "2D"]),
 ]
 

@@ -444,12 +444,13 @@ def test_fuzz_integrate(t):
 
 # ------------------------------------------------------------------ fix sphcast/wall
 WALL_WORDS = ["model", "slip", "normals", "velocity", "continuity", "paper", "adami", "free", "no",
-              "normal", "approach", "auto", "nrm", "d2_nrm", "zero", "friction"]
+              "normal", "approach", "auto", "nrm", "d2_nrm", "zero", "friction", "tension", "yes"]
 wall_vocab = st.sampled_from(WALL_WORDS) | ANY
 wall_item = st.one_of(
     st.tuples(st.just("model"), pick(["paper", "adami"])),
     st.tuples(st.just("slip"), pick(["free", "no"])),
     st.tuples(st.just("continuity"), pick(["normal", "approach"])),
+    st.tuples(st.just("tension"), pick(["yes", "no"], ["maybe", "1"])),
     st.tuples(st.just("normals"), pick(["auto", "nrm", "d2_nrm"], ["zero", "d2_", "foo"])),
     st.tuples(st.just("velocity"), pick(["0", "0.01", "-0.02"], ["1e300", "-1e5"]),
               pick(["0", "0.01"], ["1e300"]), pick(["0"], ["1", "-0", "1e-310"])),
@@ -472,10 +473,14 @@ def wall_valid(group, t):
     while i < len(t):
         k = t[i]
         need = 3 if k == "velocity" else 1
-        if k not in ("model", "slip", "normals", "velocity", "continuity") or i + need >= len(t):
+        if (k not in ("model", "slip", "normals", "velocity", "continuity", "tension")
+                or i + need >= len(t)):
             return False
         v = t[i + 1]
-        if k == "model":
+        if k == "tension":
+            if v not in ("yes", "no"):
+                return False
+        elif k == "model":
             if v not in ("paper", "adami"):
                 return False
             model = v
