@@ -225,6 +225,10 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
 
   t0 = current_time();
   if (nbuffer > 0) {
+    if (igroup == 0)
+      error->all(FLERR, "Fix sphcast/inlet: buffer {} needs a fix group other than all (the "
+                        "buffer particles are outside the group until they cross the patch)",
+                 nbuffer);
     const int ig = group->find_or_create(fmt::format("{}_buffer", id).c_str());
     bufbit = group->bitmask[ig];
   }
@@ -271,15 +275,17 @@ void FixSPHCastInlet::init()
     // a buffer particle is moved by this fix alone until it crosses the patch: one that is
     // also in the group (e.g. 'group metal type 1' redone after read_restart, which brings
     // the groups back by itself) would be moved twice and integrated without its state
+    int ibits = groupbit;    // the fix group and the groups the integrator moves
+    for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) ibits |= ifix->groupbit;
     bigint nboth = 0, nall = 0;
     for (int i = 0; i < atom->nlocal; i++)
-      if ((atom->mask[i] & bufbit) && (atom->mask[i] & groupbit)) nboth++;
+      if ((atom->mask[i] & bufbit) && (atom->mask[i] & ibits)) nboth++;
     MPI_Allreduce(&nboth, &nall, 1, MPI_LMP_BIGINT, MPI_SUM, world);
     if (nall > 0)
       error->all(FLERR,
                  "Fix sphcast/inlet: {} particles of its buffer group {}_buffer are also in "
-                 "its group {} (a group command after read_restart? the restart file brings "
-                 "the groups back; define them only for a new run)",
+                 "its group {} or fix sphcast/integrate's (a group command after read_restart? "
+                 "the restart file brings the groups back; define them only for a new run)",
                  nall, id, group->names[igroup]);
   }
 }

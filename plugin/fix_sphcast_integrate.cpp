@@ -35,6 +35,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <limits>
 
@@ -143,6 +144,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   vec[0] = vec[1] = vec[2] = 0.0;
 
   grow_arrays(atom->nmax);
+  create_attribute = 1;    // atoms created later get "no force-time density yet" (set_arrays)
   atom->add_callback(Atom::GROW);
   atom->add_callback(Atom::RESTART);
   for (int i = 0; i < atom->nlocal; i++) rho_half[i] = rho_star[i] = atom->rho[i];
@@ -228,7 +230,7 @@ void FixSPHCastIntegrate::setup_pre_force(int)
     for (int i = 0; i < nlocal; i++)
       if (mask[i] & groupbit) {
         rho_half[i] = rho[i];    // the synchronised density, put back in setup()
-        rho[i] = rho_star[i];
+        if (!std::isnan(rho_star[i])) rho[i] = rho_star[i];    // NaN: created since (set_arrays)
       }
     comm_rho = 1;
     comm->forward_comm(this, 4);
@@ -546,6 +548,14 @@ void FixSPHCastIntegrate::grow_arrays(int nmax)
 {
   memory->grow(rho_half, nmax, "sphcast/integrate:rho_half");
   memory->grow(rho_star, nmax, "sphcast/integrate:rho_star");
+}
+
+/* an atom created after this fix (create_atoms, lammps_create_atoms): no step of it yet, so
+   no force-time density; NaN marks that, and a continued run's setup keeps its rho */
+
+void FixSPHCastIntegrate::set_arrays(int i)
+{
+  rho_half[i] = rho_star[i] = std::numeric_limits<double>::quiet_NaN();
 }
 
 void FixSPHCastIntegrate::copy_arrays(int i, int j, int)

@@ -333,3 +333,6 @@ def test_buffer_error():
                  ["sphcast/inlet", "buffer", "11"])
     expect_error(SETUP + [f"fix in metal sphcast/inlet 1 dx {DX} {RECT} velocity 0.5 buffer x"],
                  ["sphcast/inlet", "buffer", "x"])
+    # the buffer lives outside the fix group until it crosses the patch: group all cannot do
+    expect_error(SETUP + [f"fix in all sphcast/inlet 1 dx {DX} {RECT} velocity 0.5 buffer 2"],
+                 ["Fix sphcast/inlet", "buffer 2", "other than all"])

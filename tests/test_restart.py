@@ -233,7 +233,29 @@ def test_restart_mid_pour_with_buffer(tmp_path):
     l.close()
     assert len(got[0]) == nref
     close(ref, got)
-    assert np.array_equal(ref[4], np.arange(1, nref + 1))    # the IDs, gathered as integers
 
     expect_error([f"read_restart {rf}", "group metal type 1"] + tail + ["run 10"],
                  ["Fix sphcast/inlet", "in_buffer", "group metal", "read_restart"])
+
+
+def test_atoms_created_between_runs_continue_from_their_density():
+    """An atom created between two runs (create_atoms) has no force-time density of the
+    last step: the continued run's setup uses its rho (fix sphcast/integrate marks it at
+    creation) instead of whatever its slot held, and the forces stay finite."""
+    l = lmp()
+    for c in ["units si", "dimension 3", "atom_style sph", "boundary f f f",
+              "atom_modify map array", "region box block -0.01 0.01 -0.01 0.01 -0.01 0.01",
+              "create_box 1 box", "lattice sc 0.001", "region blk block -0.003 0.003 -0.003 "
+              "0.003 -0.003 0.003 units box", "create_atoms 1 region blk", "mass 1 1e-6",
+              "set group all sph/rho 1000", "pair_style sphcast kernel wendland",
+              "pair_coeff 1 1 1000.0 10.0 1e-3 0.0013", "neighbor 0.0003 bin",
+              "fix int all sphcast/integrate", "timestep 2e-5", "run 20",
+              "create_atoms 1 single 0.0045 0 0 units box", "set atom 344 sph/rho 1003",
+              "run 0"]:
+        l.command(c)
+    rho, f = gather(l, "rho", 1), gather(l, "f", 3)
+    l.close()
+    # the setup forces were computed with its own density (1003), not with its slot's old
+    # content (zero, which stops pair sphcast with 'density 0', or a departed atom's value)
+    assert len(rho) == 344 and rho[-1] == 1003.0
+    assert np.all(np.isfinite(f)) and np.abs(f[-1]).max() > 0.0

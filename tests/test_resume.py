@@ -4,7 +4,8 @@ same state as the run that was never stopped. The plate at dx = 2 mm for 0.03 s 
 steps, 1 rank): one run straight through; another stopped at 0.015 s (between two restart
 files), then resumed from the newer. Checked: the final positions, velocities and
 densities by atom ID agree to 1e-12, the atom count is the same, fill.txt read back gives the
-same rows (the stopped run's rows after step 200 are superseded by the resumed ones)."""
+same rows (the stopped run's rows after the restart step are superseded by the resumed
+ones); the stopped run's log is kept and the resumed deck read the restart file."""
 
 from __future__ import annotations
 
@@ -54,6 +55,13 @@ def test_fill_resumes_from_its_restart_files(tmp_path):
     rstep = int(m.group(2))
     # the newer restart file, and the resumed run redid the steps after it
     assert rstep % 70 == 0 and stop_step - 70 <= rstep < stop_step
+
+    # the deck did read the restart file, and the stopped run's log was kept (appended to)
+    screen = (b / "screen.txt").read_text()
+    assert "Reading restart file" in screen
+    assert (b / "log.lammps").read_text().count("Loop time") >= 2
+    st = fillmod._step_time_table(b)
+    assert st[0, 0] == 0 and st[-1, 0] > stop_step    # both runs in one log
 
     ida, sa, stepa = _final(a)
     idb, sb, stepb = _final(b)

@@ -112,31 +112,32 @@ def _clock(s: float) -> str:
 
 
 def restart_step(path: Path) -> int:
-    """The time step a LAMMPS restart file was written at (read by LAMMPS; -1 when the file
-    cannot be read, e.g. cut short by the interruption)."""
+    """The time step a LAMMPS restart file was written at (read by LAMMPS); -1 when LAMMPS
+    cannot read the file (e.g. cut short by the interruption)."""
     from . import lammps as make_lammps
 
+    l = make_lammps()
     try:
-        l = make_lammps()
-        try:
-            l.command(f"read_restart {path}")
-            return int(l.get_thermo("step"))
-        finally:
-            l.close()
-    except Exception:
+        l.command(f"read_restart {path}")
+        return int(l.get_thermo("step"))
+    except Exception as e:    # the lammps module raises a plain Exception with the ERROR
+        if "ERROR" not in str(e):
+            raise
         return -1
+    finally:
+        l.close()
 
 
-def newest_restart(out: Path) -> Path:
-    """restart.a or restart.b of an output folder, whichever holds the later step (the deck
-    writes them in turn every ``rsteps`` steps; one may be cut short by the interruption,
-    then the other)."""
+def newest_restart(out: Path) -> tuple[int, Path]:
+    """(step, file): restart.a or restart.b of an output folder, whichever holds the later
+    step (the deck writes them in turn every ``rsteps`` steps; one may be cut short by the
+    interruption, then the other)."""
     cands = [(restart_step(out / n), out / n) for n in ("restart.a", "restart.b")
              if (out / n).exists()]
     cands = [c for c in cands if c[0] >= 0]
     if not cands:
         raise FillError(f"--resume: no readable restart.a or restart.b in {out}")
-    return max(cands)[1]
+    return max(cands)
 
 
 def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1,
@@ -160,7 +161,11 @@ def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1
     if "here" in dvars and "here" not in variables:
         # the deck's folder, for the files it includes (the plate's thermal.lmp)
         vars_["here"] = str(deck.parent.resolve())
-    cmd = lmp_command() + ["-in", str(deck), "-log", str(out / "log.lammps"), "-nocite"]
+    # -log opens its file for writing: a resumed run would empty the log of the run it
+    # continues (whose thermo times the pictures use), so it logs only from the deck's own
+    # 'log ... append'
+    log = "none" if append else str(out / "log.lammps")
+    cmd = lmp_command() + ["-in", str(deck), "-log", log, "-nocite"]
     for k, v in vars_.items():
         cmd += ["-var", k, str(v)]
     if np_ranks > 1:
@@ -299,7 +304,9 @@ def _step_time_table(out: Path) -> np.ndarray:
             cols = None
     if not rows:
         raise FillError(f"{log}: no thermo output")
-    a = np.array(sorted(set(rows)))
+    # one time per step, the last one logged (a resumed run logs again the steps after its
+    # restart file)
+    a = np.array(sorted(dict(rows).items()))
     return a
 
 
@@ -625,11 +632,10 @@ def main(args) -> int:
         if args.resume and not args.pictures_only:
             if "resume" not in dvars or "rfile" not in dvars:
                 raise FillError(f"--resume: the deck {deck.name} has no variables resume, rfile")
-            rst = newest_restart(out)
+            rstep, rst = newest_restart(out)
             variables["resume"] = "yes"
             variables["rfile"] = str(rst)
-            print(f"sphcast fill: resuming from {rst} (step {restart_step(rst)})",
-                  file=sys.stderr)
+            print(f"sphcast fill: resuming from {rst} (step {rstep})", file=sys.stderr)
         if not args.pictures_only:
             print(f"sphcast fill: {deck} -> {out}" + (f" on {args.np} ranks" if args.np > 1 else ""),
                   file=sys.stderr)
