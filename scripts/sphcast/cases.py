@@ -145,13 +145,26 @@ def dambreak(ndx: int = 20, Tend: float = 3.4, style: str = "sphcast", **vars) -
                           | (fl[:, 1] < -0.5 * dx)).sum())
         steps = int(lmp.get_thermo("step"))
         lmp.close()
+        isolated = isolated_fraction(fl[:, :2], 1.5 * dx)
         data = _read_columns(out + ".front")
     errs = front_errors(data[:, 0], data[:, 1], martin_moyce_front())
     if data.shape[1] > 2:
         errs.update(height_errors(data[:, 0] + errs["clock_shift"], data[:, 2],
                                   martin_moyce_front("height")))
     return {"style": style, "ndx": ndx, "wall_s": wall, "steps": steps, "n_water": nwater,
-            "penetrated": penetrated, "overshoot_dx": float(depth), "T": data[:, 0], "Z": data[:, 1], **errs, **vars}
+            "penetrated": penetrated, "overshoot_dx": float(depth), "isolated": isolated,
+            "T": data[:, 0], "Z": data[:, 1], **errs, **vars}
+
+
+def isolated_fraction(x: np.ndarray, rmax: float) -> float:
+    """Fraction of the particles (positions n x d) whose nearest neighbour is farther than
+    ``rmax``: spray, or a free surface that has come apart."""
+    from scipy.spatial import cKDTree
+
+    if len(x) < 2:
+        return 0.0
+    d, _ = cKDTree(x).query(x, k=2)
+    return float((d[:, 1] > rmax).mean())
 
 
 def _read_columns(path) -> np.ndarray:
