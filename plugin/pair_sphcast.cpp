@@ -421,11 +421,19 @@ void PairSPHCast::precompute()
   packed_step = update->ntimestep;
   auto pack = [&](const int i) {
     const int t = type[i];
-    if (!(rho[i] > 0.0))
+    if (!(rho[i] > 0.0)) {
+      // 0: never set (atom_style sph starts at 0); negative or NaN at a later step: the run
+      // went unstable (a step too large for the scene, or a particle squeezed into a wall)
+      if (rho[i] == 0.0 || update->ntimestep == update->beginstep)
+        error->one(FLERR,
+                   "Pair style sphcast: atom {} has density {} at step {}; set rho0 with "
+                   "'set group ... sph/rho'",
+                   atom->tag[i], rho[i], update->ntimestep);
       error->one(FLERR,
-                 "Pair style sphcast: atom {} has density {}; set rho0 with 'set group ... "
-                 "sph/rho'",
-                 atom->tag[i], rho[i]);
+                 "Pair style sphcast: atom {} has density {} at step {}: the run has become "
+                 "unstable; use a smaller time step (fix sphcast/integrate dt/cfl, or timestep)",
+                 atom->tag[i], rho[i], update->ntimestep);
+    }
     const TaitEOS eos{rho0[t], B[t], gam, pb};
     Position &q = pos_[i];
     q.x[0] = x[i][0];

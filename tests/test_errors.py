@@ -130,6 +130,16 @@ def test_zero_density_is_an_error_not_nan():
                  ["Pair style sphcast", "density 0", "sph/rho"])
 
 
+def test_unstable_run_says_so_not_set_rho():
+    """A run whose density goes negative (here: two particles driven at each other far
+    faster than the step allows) is told the run became unstable and to shorten the step, not
+    to set rho0 (the message for a density never set)."""
+    msg = expect_error(PAIR + ["fix int all sphcast/integrate", "timestep 1e-4",
+                               "set atom 17 vx 300.0", "set atom 18 vx -300.0", "run 50"],
+                       ["Pair style sphcast", "unstable", "smaller time step", "dt/cfl"])
+    assert "set group" not in msg
+
+
 def test_repeated_pair_style_resets_defaults():
     """A second pair_style line does not inherit keywords of the first (same forces as fresh)."""
     import numpy as np
