@@ -1,0 +1,177 @@
+"""Strong scaling of the plate fill, 1 against N MPI ranks (issue 7), written to docs.
+
+    python scripts/scaling.py [--dx 0.0015] [--tend 0.4] [--repeat 1]
+        [--variants "1:none;2:none;2:time 1.0"] [--work DIR] [--write docs/performance.md]
+
+Each variant is ``RANKS:WEIGHT``: ``none`` runs the deck without fix balance, anything else
+is the deck's ``-var balance yes -var lbweight WEIGHT`` (LAMMPS' fix balance weight keywords,
+e.g. ``time 1.0`` or ``group 2 metal 10 wall 1``); ``RANKS:WEIGHT@EVERY`` also sets
+``-var lbevery EVERY``. The mould is made once; every run is
+``mpirun -np RANKS lmp -in inputs/casting/plate/in.plate -var dx DX -var tend TEND -var dump 1
+-var mould no`` in its own folder, one at a time, the variants alternated (the order rotated
+every repeat) so the machine's noise hits them alike. Printed and written: the median loop
+time, ms per step, speed-up against the first 1-rank variant, and LAMMPS' sections (min-max
+over the ranks) of the median run. With ``--write`` the table replaces the text between
+``<!-- scaling -->`` and ``<!-- /scaling -->`` in that file, and ``docs/scaling.json`` gets
+every run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DECK = ROOT / "inputs" / "casting" / "plate" / "in.plate"
+STL = ROOT / "inputs" / "casting" / "plate" / "plate.stl"
+SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Other")
+
+
+def _exe(name: str) -> str:
+    p = Path(sys.executable).parent / name
+    if p.exists():
+        return str(p)
+    found = shutil.which(name)
+    if not found:
+        sys.exit(f"scaling.py: {name} not found (the MPICH wheel's, beside python)")
+    return found
+
+
+def parse_log(log: Path) -> dict:
+    """Loop time, steps, atoms and the sections (min, avg, max) of the last run in a log."""
+    text = log.read_text()
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms",
+                       text)
+    if not loops:
+        raise RuntimeError(f"{log}: no 'Loop time' line (the run did not finish)")
+    t, procs, steps, atoms = loops[-1]
+    out = {"loop_s": float(t), "procs": int(procs), "steps": int(steps), "atoms": int(atoms)}
+    tail = text[text.rfind("Loop time of"):]
+    for s in SECTIONS:
+        m = re.search(rf"^{s}\s+\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)\s*\|\s*([0-9.eE+-]+)",
+                      tail, re.M)
+        if m:
+            out[s] = [float(m.group(k)) for k in (1, 2, 3)]
+    return out
+
+
+def make_mould(base: Path, dx: float) -> None:
+    base.mkdir(parents=True, exist_ok=True)
+    if (base / "data.plate").exists() and (base / "cavity.region").exists():
+        return
+    cmd = [_exe("sphcast"), "mould", str(STL), "--dx", str(dx), "--layers", "3",
+           "-o", str(base / "data.plate"), "--open", "0.106", "0.116", "-0.002", "0.008",
+           "0.090", "1", "--region", str(base / "cavity.region")]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+
+
+def run_one(work: Path, tag: str, ranks: int, weight: str, dx: float, tend: float) -> dict:
+    d = work / tag
+    if d.exists():
+        shutil.rmtree(d)
+    d.mkdir(parents=True)
+    for f in ("data.plate", "cavity.region"):
+        shutil.copy(work / "mould" / f, d / f)
+    args = ["-in", str(DECK), "-var", "dx", str(dx), "-var", "tend", str(tend),
+            "-var", "dump", "1", "-var", "mould", "no", "-var", "out", str(d),
+            "-var", "here", str(DECK.parent), "-screen", "none", "-log", "none"]
+    if weight != "none":
+        w, _, every = weight.partition("@")
+        args += ["-var", "balance", "yes", "-var", "lbweight", w]
+        if every:
+            args += ["-var", "lbevery", every]
+    cmd = [_exe("lmp")] + args
+    if ranks > 1:
+        cmd = [_exe("mpirun"), "-np", str(ranks)] + cmd
+    env = dict(os.environ)
+    lib = str(Path(sys.executable).parent.parent / "lib")
+    env["LD_LIBRARY_PATH"] = lib + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH") else "")
+    p = subprocess.run(cmd, cwd=d, env=env, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"{tag}: exit {p.returncode}\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
+    r = parse_log(d / "log.lammps")
+    r.update({"ranks": ranks, "weight": weight})
+    return r
+
+
+def table(results: dict, variants: list[tuple[int, str]]) -> list[str]:
+    base = None
+    lines = ["| ranks | fix balance weight | steps | median loop (s) | ms per step | speed-up | "
+             + " | ".join(f"{s} (s, min-max)" for s in SECTIONS[:4]) + " | runs |",
+             "|" + "---|" * 11]
+    for rk, w in variants:
+        runs = results[f"{rk}:{w}"]
+        loops = [r["loop_s"] for r in runs]
+        med = statistics.median(loops)
+        mid = min(runs, key=lambda r: abs(r["loop_s"] - med))
+        if base is None and rk == 1:
+            base = med
+        sp = f"{base / med:.2f}" if base else "-"
+        secs = " | ".join(f"{mid[s][0]:.1f}-{mid[s][2]:.1f}" if s in mid else "-"
+                          for s in SECTIONS[:4])
+        wname = "none" if w == "none" else f"`{w}`"
+        lines.append(f"| {rk} | {wname} | {mid['steps']} | {med:.1f} | "
+                     f"{1000 * med / mid['steps']:.2f} | {sp} | {secs} | "
+                     f"{', '.join(f'{x:.1f}' for x in loops)} |")
+    return lines
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--dx", type=float, default=0.0015)
+    ap.add_argument("--tend", type=float, default=0.4)
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--variants", default="1:none;2:none;2:time 1.0")
+    ap.add_argument("--work", default="scaling_runs")
+    ap.add_argument("--write", default=None, help="markdown file with <!-- scaling --> markers")
+    a = ap.parse_args(argv)
+    variants = []
+    for v in a.variants.split(";"):
+        rk, _, w = v.partition(":")
+        variants.append((int(rk), w.strip() or "none"))
+    work = Path(a.work).resolve()
+    make_mould(work / "mould", a.dx)
+    results: dict[str, list] = {f"{rk}:{w}": [] for rk, w in variants}
+    for rep in range(a.repeat):
+        order = variants[rep % len(variants):] + variants[:rep % len(variants)]
+        for k, (rk, w) in enumerate(order):
+            tag = f"r{rep}_{rk}_{re.sub(r'[^A-Za-z0-9.]+', '_', w)}"
+            r = run_one(work, tag, rk, w, a.dx, a.tend)
+            results[f"{rk}:{w}"].append(r)
+            print(f"  repeat {rep}: {rk} rank(s), weight {w}: loop {r['loop_s']:.1f} s, "
+                  f"{r['steps']} steps", flush=True)
+    lines = table(results, variants)
+    cpu = platform.processor() or platform.machine()
+    when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    head = [f"Plate fill, dx = {a.dx * 1000:g} mm, to t = {a.tend} s, {a.repeat} run(s) per variant "
+            f"alternated, medians; {os.cpu_count()} cores ({cpu}), {when}. Made by: "
+            f"`python scripts/scaling.py --dx {a.dx} --tend {a.tend} --repeat {a.repeat} "
+            f"--variants \"{a.variants}\"`.", ""]
+    print("\n".join(head + lines))
+    if a.write:
+        doc = Path(a.write)
+        text = doc.read_text()
+        o, c = "<!-- scaling -->", "<!-- /scaling -->"
+        block = "\n".join([o, ""] + head + lines + ["", c])
+        if o in text and c in text:
+            text = text[:text.index(o)] + block + text[text.index(c) + len(c):]
+        else:
+            text += "\n" + block + "\n"
+        doc.write_text(text)
+        js = doc.parent / "scaling.json"
+        json.dump({"dx": a.dx, "tend": a.tend, "when": when, "runs": results}, open(js, "w"),
+                  indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
