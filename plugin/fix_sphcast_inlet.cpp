@@ -266,6 +266,18 @@ void FixSPHCastInlet::init()
     if (!(rho_in > 0.0))
       error->all(FLERR, "Fix sphcast/inlet: rho0 of type {} is not set (pair_coeff)", itype);
   }
+  {
+    // pair sphcast gives types that hold only wall particles a zero cutoff among themselves:
+    // metal poured with such a type would feel no wall of its type
+    Pair *pair = force->pair_match("^sphcast", 0);
+    int dim;
+    auto wonly = pair ? (int *) pair->extract("wall_only", dim) : nullptr;
+    if (wonly && wonly[itype])
+      error->all(FLERR,
+                 "Fix sphcast/inlet: type {} holds only wall particles of fix sphcast/wall; "
+                 "pour a fluid type",
+                 itype);
+  }
   if (atom->rmass_flag)
     error->all(FLERR, "Fix sphcast/inlet needs per-type masses (atom_style sph), not rmass");
   if (!atom->mass_setflag || !atom->mass_setflag[itype])

@@ -29,6 +29,7 @@
 #include "domain.h"
 #include "error.h"
 #include "force.h"
+#include "group.h"
 #include "memory.h"
 #include "modify.h"
 #include "fix.h"
@@ -339,6 +340,44 @@ void PairSPHCast::init_style()
     wallbit = ifix->groupbit;
   }
 
+  // types that hold only wall particles (at least one atom, none outside the wall group):
+  // their type pairs get a zero cutoff in init_one(), so LAMMPS never lists a wall-wall pair
+  // and its list build skips them without 'neigh_modify exclude' (with 'neighbor ... multi'
+  // a wall particle then scans only the fluid's bins: idle walls cost next to nothing)
+  wall_only.assign(n + 1, 0);
+  if (wallfix) {
+    std::vector<bigint> cnt(2 * (n + 1), 0), all(2 * (n + 1), 0);
+    const int *type = atom->type;
+    const int *mask = atom->mask;
+    for (int i = 0; i < atom->nlocal; i++) {
+      cnt[type[i]]++;
+      if (mask[i] & wallbit) cnt[n + 1 + type[i]]++;
+    }
+    MPI_Allreduce(cnt.data(), all.data(), 2 * (n + 1), MPI_LMP_BIGINT, MPI_SUM, world);
+    bigint nwall = 0, nwall_only = 0;
+    for (int t = 1; t <= n; t++) {
+      wall_only[t] = all[t] > 0 && all[t] == all[n + 1 + t];
+      nwall += all[n + 1 + t];
+      if (wall_only[t]) nwall_only += all[n + 1 + t];
+    }
+    // an exclusion that only removes wall-wall pairs is redundant now, and LAMMPS tests
+    // every candidate pair of every list build against it (most of a build's time)
+    // (the counts, not neighbor->exclude: Neighbor::init sets that after this init)
+    bool redundant = (neighbor->nex_type > 0 || neighbor->nex_group > 0) && nwall > 0 &&
+        nwall_only == nwall && neighbor->nex_mol == 0;
+    for (int k = 0; redundant && k < neighbor->nex_type; k++)
+      redundant = wall_only[neighbor->ex1_type[k]] && wall_only[neighbor->ex2_type[k]];
+    for (int k = 0; redundant && k < neighbor->nex_group; k++)
+      redundant = group->bitmask[neighbor->ex1_group[k]] == wallbit &&
+          group->bitmask[neighbor->ex2_group[k]] == wallbit;    // ex1_bit: set by Neighbor::init
+    if (redundant && !warned_exclude && comm->me == 0)
+      error->warning(FLERR,
+                     "Pair style sphcast: 'neigh_modify exclude' only removes wall-wall pairs, "
+                     "which this pair style never lists (the wall particles have types of their "
+                     "own); drop it: it slows every neighbour list build");
+    if (redundant) warned_exclude = true;
+  }
+
   if (BASE_ONLY &&
       (kernel_kind != KERNEL_CUBIC || visc_kind != VISC_LAMINAR || diff_kind != DIFF_MOLTENI ||
        shift_on || kgc_on || tensile_on || !wallfix || wall_model == 0))
@@ -374,6 +413,8 @@ double PairSPHCast::init_one(int i, int j)
       error->all(FLERR, "Pair style sphcast: pair_coeff for types {} {} is not set", i, j);
   }
   hpair[j][i] = hpair[i][j];
+  if ((int) wall_only.size() > std::max(i, j) && wall_only[i] && wall_only[j])
+    return 0.0;    // wall-wall: never listed (init_style)
   return 2.0 * hpair[i][j];    // kernel support
 }
 
@@ -386,6 +427,7 @@ void *PairSPHCast::extract(const char *str, int &dim)
   if (strcmp(str, "c0") == 0) return (void *) c0;
   if (strcmp(str, "mu") == 0) return (void *) mu;
   if (strcmp(str, "B") == 0) return (void *) B;
+  if (strcmp(str, "wall_only") == 0) return (void *) wall_only.data();    // per type, int
   dim = 0;
   if (strcmp(str, "h") == 0) return (void *) &h_global;
   if (strcmp(str, "gamma") == 0) return (void *) &gamma;

@@ -98,6 +98,8 @@ class PairSPHCast : public Pair {
   // dummy-particle walls, supplied by fix sphcast/wall
   class Fix *wallfix;
   int wall_model, wall_noslip, wall_approach, wall_tension, wallbit;
+  std::vector<int> wall_only;    // per type: every atom of it is a wall particle (at init)
+  bool warned_exclude = false;    // the redundant-exclusion warning, once
 
   // g of fix gravity for the hydrostatic part of diffusion fourtakas, read as
   // fix sphcast/wall reads it (the value of the last force call at setup)

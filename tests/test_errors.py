@@ -224,11 +224,68 @@ def test_wall_must_not_be_integrated():
                             "run 0"], ["Fix sphcast/wall", "overlaps", "int2"])
 
 
-def test_wall_wall_pairs_must_be_excluded():
+def test_wall_wall_pairs_must_be_excluded_when_walls_share_a_type():
+    """Wall particles of a type that fluid particles also have: pair sphcast cannot leave
+    their pairs out by type, so the list holds wall-wall pairs unless the deck excludes them."""
     box = [c for c in WALLBOX if not c.startswith("neigh_modify")]
+    box = [c for c in box if c not in ("set region low type 2", "group fluid type 1",
+                                       "group wall type 2")]
+    i = box.index("set group all sph/rho 1000.0")
+    box[i:i] = ["group wall region low", "group fluid subtract all wall"]
     expect_error(box + ["fix nrm all property/atom d2_nrm 3", "set group wall d2_nrm[2] 1.0",
                         "fix w wall sphcast/wall fluid normals nrm", "run 0"],
                  ["Fix sphcast/wall", "wall-wall", "neigh_modify exclude group wall wall"])
+
+
+def _wall_run(exclude: bool, log: str = "none"):
+    import numpy as np
+    from conftest import lmp
+    box = [c for c in WALLBOX if not c.startswith("neigh_modify")]
+    if exclude:
+        box.append("neigh_modify exclude group wall wall")
+    l = lmp(log=log)
+    for c in box + ["fix nrm all property/atom d2_nrm 3", "set group wall d2_nrm[2] 1.0",
+                    "velocity fluid create 0.01 4928 dist uniform",
+                    "fix w wall sphcast/wall fluid normals nrm", "thermo_style custom step",
+                    "run 20"]:
+        l.command(c)
+    f = np.array(l.gather_atoms("f", 1, 3), dtype=float)
+    l.close()
+    return f
+
+
+def test_wall_only_type_needs_no_exclude(tmp_path):
+    """Wall particles with a type of their own: pair sphcast gives the wall-wall type pair a
+    zero cutoff, so LAMMPS lists no wall-wall pair and the deck needs no 'neigh_modify
+    exclude' (the wall fix's check for wall-wall pairs passes); the trajectory is the same
+    to the bit as with the exclusion, and a deck that still has it is told it is redundant."""
+    import numpy as np
+    plain = _wall_run(False)
+    log = tmp_path / "log.lammps"
+    excl = _wall_run(True, str(log))
+    assert np.abs(plain).max() > 0
+    assert np.array_equal(plain, excl)
+    text = log.read_text()
+    assert "WARNING: Pair style sphcast: 'neigh_modify exclude' only removes wall-wall" in text
+    assert text.count("only removes wall-wall") == 1
+
+
+def test_inlet_with_a_wall_only_type():
+    """An inlet that would pour particles of a type that holds only wall particles (their
+    pairs with that type's walls have a zero cutoff) is refused."""
+    box3 = ["units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
+            "region box block 0 0.01 0 0.01 0 0.01 units box", "create_box 2 box",
+            "lattice sc 0.001 origin 0.5 0.5 0.5",
+            "region low block INF INF INF INF INF 0.003 units box",
+            "region mid block INF INF INF INF 0.003 0.006 units box",
+            "create_atoms 2 region low", "create_atoms 1 region mid", "mass * 1.0e-6",
+            "group fluid type 1", "group wall type 2", "set group all sph/rho 1000.0",
+            "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 1e-3 0.0012",
+            "fix int fluid sphcast/integrate", "fix nrm all property/atom d2_nrm 3",
+            "set group wall d2_nrm[3] 1.0", "fix w wall sphcast/wall fluid normals nrm"]
+    expect_error(box3 + ["fix in fluid sphcast/inlet 2 dx 0.001 shape rect 0.005 0.005 0.009 "
+                         "0 0 -1 0.004 0.004 velocity 0.1", "run 0"],
+                 ["Fix sphcast/inlet", "type 2", "only wall particles", "fluid type"])
 
 
 def test_wall_auto_normals_without_cavity():
