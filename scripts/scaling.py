@@ -12,7 +12,8 @@ e.g. ``time 1.0`` or ``group 2 metal 10 wall 1``); ``RANKS:WEIGHT@EVERY`` also s
 every repeat) so the machine's noise hits them alike. Printed and written: the median loop
 time, ms per step, speed-up against the first 1-rank variant, and LAMMPS' sections (min-max
 over the ranks) of the median run. With ``--write`` the table replaces the text between
-``<!-- scaling -->`` and ``<!-- /scaling -->`` in that file, and ``docs/scaling.json`` gets
+``<!-- scaling-table -->`` and ``<!-- /scaling-table -->`` in that file (appended at its
+end the first time), and ``docs/scaling.json`` gets
 every run.
 """
 
@@ -132,7 +133,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--variants", default="1:none;2:none;2:time 1.0")
     ap.add_argument("--work", default="scaling_runs")
-    ap.add_argument("--write", default=None, help="markdown file with <!-- scaling --> markers")
+    ap.add_argument("--write", default=None, help="markdown file to write the table into (<!-- scaling-table --> markers)")
     a = ap.parse_args(argv)
     variants = []
     for v in a.variants.split(";"):
@@ -160,7 +161,7 @@ def main(argv=None) -> int:
     if a.write:
         doc = Path(a.write)
         text = doc.read_text()
-        o, c = "<!-- scaling -->", "<!-- /scaling -->"
+        o, c = "<!-- scaling-table -->", "<!-- /scaling-table -->"
         block = "\n".join([o, ""] + head + lines + ["", c])
         if o in text and c in text:
             text = text[:text.index(o)] + block + text[text.index(c) + len(c):]
