@@ -71,3 +71,25 @@ def test_density_diffusion_damps_the_noise():
     assert smooth < 0.5 * noisy
     r = dambreak(20, wall="adami", diff="molteni 0.1")
     assert r["mean_rel_err"] < 0.02 and r["penetrated"] == 0
+
+
+def test_refine_scores_on_curves_with_known_answers():
+    """sphcast.refine's alternatives to M&M's clock (the reference README: 'align ... or
+    compare the slope of Z(T)'): the experiment itself, late by 0.3 and sampled finely, has a
+    best shift of -0.3 with no error left, and its slope error is zero; the same curve run 5 %
+    faster (T / 1.05) has a slope error of +5 %, whatever the clock."""
+    import numpy as np
+
+    from sphcast.cases import martin_moyce_front
+    from sphcast.refine import best_shift_errors, slope_error
+
+    ref = martin_moyce_front()
+    Z = np.linspace(1.0, 4.3, 400)
+    T = np.interp(Z, ref[:, 1], ref[:, 0]) + 0.3
+    b = best_shift_errors(T, Z, ref)
+    # (the curve between the measured points is a linear interpolation: 1e-3 is its accuracy)
+    assert abs(b["best_shift"] + 0.3) < 1e-3
+    assert b["best_mean_rel_err"] < 1e-3
+    assert abs(slope_error(T, Z, ref)["slope_rel_err"]) < 1e-3
+    fast = slope_error(T / 1.05 + 0.7, Z, ref)
+    assert abs(fast["slope_rel_err"] - 0.05) < 1e-3

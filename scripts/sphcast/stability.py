@@ -56,7 +56,8 @@ RHO_TOL = 0.03          # max |rho/rho0 - 1|
 ENERGY_TOL = 0.01       # (E - E0 - E_in) / (M g L)
 DT_FLOOR = 0.1          # min dt / dt(step 0), adaptive setups
 COLUMNS = ["step", "time", "dt", "atoms", "nfluid", "drho_max", "drho_sum", "ke", "sum_my",
-           "inside", "vmax", "mass", "nin", "ein", "progress", "ymax"]
+           "inside", "vmax", "mass", "nin", "ein", "progress", "ymax", "nover", "drho_bulk"]
+N_BASE = 16             # the columns before nover and drho_bulk (files of earlier sessions end there)
 
 
 @dataclass
@@ -183,6 +184,8 @@ def read_diag(path: Path) -> np.ndarray:
         if not line.strip() or line.startswith("#"):
             continue
         parts = line.split()
+        if len(parts) == N_BASE:
+            parts += ["nan"] * (len(COLUMNS) - N_BASE)   # a file written before nover, drho_bulk
         if len(parts) != len(COLUMNS):
             continue                           # a row cut off by a crash
         rows.append([float(p) for p in parts])   # 'nan', '-nan', 'inf' parse as floats
@@ -208,10 +211,11 @@ def judge(rows: np.ndarray, *, g: float, lref: float, adaptive: bool, finished: 
         fail("run", "no diagnostics")
         return {**out, "survived": False, "fails": fails, "fail_kinds": kinds}
     r = {c: rows[:, i] for c, i in col.items()}
-    finite = bool(np.isfinite(rows).all())
+    base = rows[:, :N_BASE]
+    finite = bool(np.isfinite(base).all())
     out["finite"] = finite
     if not finite:
-        bad = int(np.argmax(~np.isfinite(rows).all(axis=1)))
+        bad = int(np.argmax(~np.isfinite(base).all(axis=1)))
         out["first_nonfinite_step"] = int(r["step"][bad]) if np.isfinite(r["step"][bad]) else None
         fail("nan", "NaN/inf")
     n0 = r["nfluid"][0] - r["nin"][0]
@@ -229,6 +233,11 @@ def judge(rows: np.ndarray, *, g: float, lref: float, adaptive: bool, finished: 
     if np.isfinite(drho).any():
         out["drho_max_time"] = float(r["time"][int(np.nanargmax(drho))])
         out["drho_over_rows"] = float(np.mean(drho >= RHO_TOL))   # share of the samples above
+    if rows.shape[1] > N_BASE and np.isfinite(r["nover"]).any():
+        # which particles fail it: how many at once at most, and the bulk's own maximum
+        # (particles with >= 3 fluid neighbours within 1.5 dx; the others are spray)
+        out["nover_max"] = int(np.nanmax(r["nover"]))
+        out["drho_bulk_max"] = float(np.nanmax(r["drho_bulk"]))
     energy = r["ke"] + g * r["sum_my"]
     mass = float(np.nanmax(r["mass"])) if np.isfinite(r["mass"]).any() else 0.0
     scale = mass * g * lref
@@ -250,7 +259,7 @@ def judge(rows: np.ndarray, *, g: float, lref: float, adaptive: bool, finished: 
     # when each criterion first failed (simulated time), and the first of them
     t = r["time"]
     with np.errstate(invalid="ignore"):
-        bad = {"nan": ~np.isfinite(rows).all(axis=1), "lost": lost > 0, "inside": r["inside"] > 0,
+        bad = {"nan": ~np.isfinite(base).all(axis=1), "lost": lost > 0, "inside": r["inside"] > 0,
                "rho": drho >= RHO_TOL, "energy": gain >= ENERGY_TOL}
         if adaptive:
             bad["dt"] = dt / dt[0] <= DT_FLOOR
