@@ -6,7 +6,9 @@
 Each variant is ``RANKS:WEIGHT``: ``none`` runs the deck without fix balance, anything else
 is the deck's ``-var balance yes -var lbweight WEIGHT`` (LAMMPS' fix balance weight keywords,
 e.g. ``time 1.0`` or ``group 2 metal 10 wall 1``); ``RANKS:WEIGHT@EVERY`` also sets
-``-var lbevery EVERY``. The mould is made once; every run is
+``-var lbevery EVERY``. ``2x1:none`` runs two independent 1-rank copies at the same time: the
+machine's own ceiling for 2 ranks (what two cores give when nothing has to be communicated or
+waited for), its speed-up being 2 x (1-rank loop) / (the slower copy's loop). The mould is made once; every run is
 ``mpirun -np RANKS lmp -in inputs/casting/plate/in.plate -var dx DX -var tend TEND -var dump 1
 -var mould no`` in its own folder, one at a time, the variants alternated (the order rotated
 every repeat) so the machine's noise hits them alike. Printed and written: the median loop
@@ -75,13 +77,40 @@ def make_mould(base: Path, dx: float) -> None:
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
 
 
-def run_one(work: Path, tag: str, ranks: int, weight: str, dx: float, tend: float) -> dict:
+def _prepare(work: Path, tag: str) -> Path:
     d = work / tag
     if d.exists():
         shutil.rmtree(d)
     d.mkdir(parents=True)
     for f in ("data.plate", "cavity.region"):
         shutil.copy(work / "mould" / f, d / f)
+    return d
+
+
+def run_copies(work: Path, tag: str, copies: int, dx: float, tend: float) -> dict:
+    """``copies`` independent 1-rank runs at once; the slower one's log is the result."""
+    procs, dirs = [], []
+    for k in range(copies):
+        d = _prepare(work, f"{tag}_c{k}")
+        cmd = [_exe("lmp"), "-in", str(DECK), "-var", "dx", str(dx), "-var", "tend", str(tend),
+               "-var", "dump", "1", "-var", "mould", "no", "-var", "out", str(d),
+               "-var", "here", str(DECK.parent), "-screen", "none", "-log", "none"]
+        procs.append(subprocess.Popen(cmd, cwd=d, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.PIPE, text=True))
+        dirs.append(d)
+    for p, d in zip(procs, dirs):
+        _, err = p.communicate()
+        if p.returncode != 0:
+            raise RuntimeError(f"{tag}: exit {p.returncode}\n{err[-2000:]}")
+    logs = [parse_log(d / "log.lammps") for d in dirs]
+    r = max(logs, key=lambda x: x["loop_s"])
+    r.update({"ranks": copies, "weight": "none", "copies": copies,
+              "copy_loops": [x["loop_s"] for x in logs]})
+    return r
+
+
+def run_one(work: Path, tag: str, ranks: int, weight: str, dx: float, tend: float) -> dict:
+    d = _prepare(work, tag)
     args = ["-in", str(DECK), "-var", "dx", str(dx), "-var", "tend", str(tend),
             "-var", "dump", "1", "-var", "mould", "no", "-var", "out", str(d),
             "-var", "here", str(DECK.parent), "-screen", "none", "-log", "none"]
@@ -114,12 +143,17 @@ def table(results: dict, variants: list[tuple[int, str]]) -> list[str]:
         loops = [r["loop_s"] for r in runs]
         med = statistics.median(loops)
         mid = min(runs, key=lambda r: abs(r["loop_s"] - med))
+        copies = 1
+        if isinstance(rk, str):                      # "2x1": independent copies at once
+            copies = int(rk.split("x")[0])
         if base is None and rk == 1:
             base = med
-        sp = f"{base / med:.2f}" if base else "-"
+        sp = f"{copies * base / med:.2f}" if base else "-"
+        if copies > 1:
+            w = f"none ({copies} independent 1-rank runs at once: the ceiling)"
         secs = " | ".join(f"{mid[s][0]:.1f}-{mid[s][2]:.1f}" if s in mid else "-"
                           for s in SECTIONS[:4])
-        wname = "none" if w == "none" else f"`{w}`"
+        wname = w if w.startswith("none") else f"`{w}`"
         lines.append(f"| {rk} | {wname} | {mid['steps']} | {med:.1f} | "
                      f"{1000 * med / mid['steps']:.2f} | {sp} | {secs} | "
                      f"{', '.join(f'{x:.1f}' for x in loops)} |")
@@ -138,7 +172,7 @@ def main(argv=None) -> int:
     variants = []
     for v in a.variants.split(";"):
         rk, _, w = v.partition(":")
-        variants.append((int(rk), w.strip() or "none"))
+        variants.append((rk if "x" in rk else int(rk), w.strip() or "none"))
     work = Path(a.work).resolve()
     make_mould(work / "mould", a.dx)
     results: dict[str, list] = {f"{rk}:{w}": [] for rk, w in variants}
@@ -146,7 +180,10 @@ def main(argv=None) -> int:
         order = variants[rep % len(variants):] + variants[:rep % len(variants)]
         for k, (rk, w) in enumerate(order):
             tag = f"r{rep}_{rk}_{re.sub(r'[^A-Za-z0-9.]+', '_', w)}"
-            r = run_one(work, tag, rk, w, a.dx, a.tend)
+            if isinstance(rk, str):
+                r = run_copies(work, tag, int(rk.split("x")[0]), a.dx, a.tend)
+            else:
+                r = run_one(work, tag, rk, w, a.dx, a.tend)
             results[f"{rk}:{w}"].append(r)
             print(f"  repeat {rep}: {rk} rank(s), weight {w}: loop {r['loop_s']:.1f} s, "
                   f"{r['steps']} steps", flush=True)
