@@ -109,6 +109,7 @@ def table(rows: list[dict]) -> str:
 
 def figure(rows: list[dict], path: Path, cmd: str) -> None:
     import matplotlib
+    import matplotlib.ticker
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -133,6 +134,7 @@ def figure(rows: list[dict], path: Path, cmd: str) -> None:
     ax[1].set_ylabel("error (%)")
     ax[1].set_xticks(n)
     ax[1].set_xticklabels([str(v) for v in n])
+    ax[1].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax[1].legend(fontsize=8)
     fig.suptitle(cmd, fontsize=7)
     fig.tight_layout()
