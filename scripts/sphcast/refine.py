@@ -16,7 +16,8 @@ way or compare the slope of Z(T)"):
   (the straight part of the experimental curve), against the same fit of the experiment.
 
 With ``--write`` it replaces the part of the file between ``<!-- refine-table -->`` and
-``<!-- /refine-table -->`` with the table and writes ``figures/dambreak_refine.png`` beside it.
+``<!-- /refine-table -->`` with the table, writes ``figures/dambreak_refine.png`` beside it and
+the scores into ``validation.json`` there (key ``dambreak_refine``).
 """
 
 from __future__ import annotations
@@ -173,6 +174,12 @@ def main(argv=None) -> int:
         head, rest = text.split(start, 1)
         tail = rest.split(end, 1)[1]
         md.write_text(f"{head}{start}\n{table(rows)}\n\nCommand: `{cmd}`\n{end}{tail}")
+        js = md.parent / "validation.json"
+        if js.exists():                      # beside validation.md: keep the scores, not Z(T)
+            data = json.loads(js.read_text())
+            data["dambreak_refine"] = [{k: v for k, v in r.items() if k not in ("T", "Z")}
+                                       for r in rows]
+            js.write_text(json.dumps(data, indent=1))
     return 0
 
 
