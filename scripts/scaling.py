@@ -6,7 +6,8 @@
 Each variant is ``RANKS:WEIGHT``: ``none`` runs the deck without fix balance, anything else
 is the deck's ``-var balance yes -var lbweight WEIGHT`` (LAMMPS' fix balance weight keywords,
 e.g. ``time 1.0`` or ``group 2 metal 10 wall 1``); ``RANKS:WEIGHT@EVERY`` also sets
-``-var lbevery EVERY``. ``2x1:none`` runs two independent 1-rank copies at the same time: the
+``-var lbevery EVERY``; a suffix ``|NAME=VALUE,NAME=VALUE`` adds deck variables to that variant
+(e.g. ``1:none|nstyle=multi,binsize=1.45``). ``2x1:none`` runs two independent 1-rank copies at the same time: the
 machine's own ceiling for 2 ranks (what two cores give when nothing has to be communicated or
 waited for), its speed-up being 2 x (1-rank loop) / (the slower copy's loop). The mould is made once; every run is
 ``mpirun -np RANKS lmp -in inputs/casting/plate/in.plate -var dx DX -var tend TEND -var dump 1
@@ -87,14 +88,16 @@ def _prepare(work: Path, tag: str) -> Path:
     return d
 
 
-def run_copies(work: Path, tag: str, copies: int, dx: float, tend: float) -> dict:
+def run_copies(work: Path, tag: str, copies: int, dx: float, tend: float,
+               weight: str = "none") -> dict:
     """``copies`` independent 1-rank runs at once; the slower one's log is the result."""
+    _, extra = _extra(weight)
     procs, dirs = [], []
     for k in range(copies):
         d = _prepare(work, f"{tag}_c{k}")
         cmd = [_exe("lmp"), "-in", str(DECK), "-var", "dx", str(dx), "-var", "tend", str(tend),
                "-var", "dump", "1", "-var", "mould", "no", "-var", "out", str(d),
-               "-var", "here", str(DECK.parent), "-screen", "none", "-log", "none"]
+               "-var", "here", str(DECK.parent), "-screen", "none", "-log", "none"] + extra
         procs.append(subprocess.Popen(cmd, cwd=d, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.PIPE, text=True))
         dirs.append(d)
@@ -109,11 +112,22 @@ def run_copies(work: Path, tag: str, copies: int, dx: float, tend: float) -> dic
     return r
 
 
+def _extra(weight: str) -> tuple[str, list[str]]:
+    """Split ``WEIGHT|NAME=VALUE,...`` into the weight and the -var arguments."""
+    w, _, extra = weight.partition("|")
+    args: list[str] = []
+    for kv in filter(None, extra.split(",")):
+        k, _, v = kv.partition("=")
+        args += ["-var", k.strip(), v.strip()]
+    return w.strip() or "none", args
+
+
 def run_one(work: Path, tag: str, ranks: int, weight: str, dx: float, tend: float) -> dict:
     d = _prepare(work, tag)
+    weight, extra = _extra(weight)
     args = ["-in", str(DECK), "-var", "dx", str(dx), "-var", "tend", str(tend),
             "-var", "dump", "1", "-var", "mould", "no", "-var", "out", str(d),
-            "-var", "here", str(DECK.parent), "-screen", "none", "-log", "none"]
+            "-var", "here", str(DECK.parent), "-screen", "none", "-log", "none"] + extra
     if weight != "none":
         w, _, every = weight.partition("@")
         args += ["-var", "balance", "yes", "-var", "lbweight", w]
@@ -150,10 +164,10 @@ def table(results: dict, variants: list[tuple[int, str]]) -> list[str]:
             base = med
         sp = f"{copies * base / med:.2f}" if base else "-"
         if copies > 1:
-            w = f"none ({copies} independent 1-rank runs at once: the ceiling)"
+            w = f"{w} ({copies} independent 1-rank runs at once: the ceiling)"
         secs = " | ".join(f"{mid[s][0]:.1f}-{mid[s][2]:.1f}" if s in mid else "-"
                           for s in SECTIONS[:4])
-        wname = w if w.startswith("none") else f"`{w}`"
+        wname = w if w.startswith("none") and "|" not in w else f"`{w}`"
         lines.append(f"| {rk} | {wname} | {mid['steps']} | {med:.1f} | "
                      f"{1000 * med / mid['steps']:.2f} | {sp} | {secs} | "
                      f"{', '.join(f'{x:.1f}' for x in loops)} |")
@@ -181,7 +195,7 @@ def main(argv=None) -> int:
         for k, (rk, w) in enumerate(order):
             tag = f"r{rep}_{rk}_{re.sub(r'[^A-Za-z0-9.]+', '_', w)}"
             if isinstance(rk, str):
-                r = run_copies(work, tag, int(rk.split("x")[0]), a.dx, a.tend)
+                r = run_copies(work, tag, int(rk.split("x")[0]), a.dx, a.tend, w)
             else:
                 r = run_one(work, tag, rk, w, a.dx, a.tend)
             results[f"{rk}:{w}"].append(r)
