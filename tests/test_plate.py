@@ -41,7 +41,7 @@ def plate_run(tmp_path_factory):
 def test_outputs_exist(plate_run):
     out, s, _, err = plate_run
     for f in ("log.lammps", "fill.txt", "wall.arrival", "fill_sequence.png", "fill_curve.png",
-              "last_to_fill.png", "summary.json", "data.plate", "cavity.region"):
+              "mound.png", "last_to_fill.png", "summary.json", "data.plate", "cavity.region"):
         assert (out / f).exists(), f
     assert "2 by 1 by 1 MPI processor grid" in (out / "log.lammps").read_text() or \
         "1 by 2 by 1" in (out / "log.lammps").read_text() or \

@@ -481,6 +481,11 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
         # fix sphcast/wall guard: particles put back at the first wall layer (decks with it)
         "guarded": int(fill[-1, 9]) if fill.shape[1] > 9 else 0,
         "instants": profiles,
+        # the mound over the ingate through the whole fill: middle minus sides of every
+        # frame's profile (not averaged), against the plate's fill fraction
+        "mound_curve": {"time": [float(a) for a in times], "plate_fraction": pf.tolist(),
+                        "middle_minus_sides": [middle_minus_sides(
+                            surface_profile(fr["x"], dx, lo, hi)[1]) for fr in frames]},
     }
     if q:
         # mass against rho0 Q t while the inlet runs (t < V/Q)
@@ -557,6 +562,25 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
     ax.legend()
     ax.set_title(f"Fill curve, dx = {dx * 1e3:g} mm\nMade by: {cmd}", fontsize=9)
     fig.savefig(out / "fill_curve.png", dpi=110)
+    plt.close(fig)
+
+    # the mound over the ingate (issue 4: higher in the middle at t3, flatter at t4?)
+    mc = s["mound_curve"]
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    ax.plot(100 * np.array(mc["plate_fraction"]), 1e3 * np.array(mc["middle_minus_sides"]),
+            ".-", ms=3, lw=0.7, label="each dump frame")
+    for p_, lab in zip(s["instants"], ("t1", "t2", "t3", "t4")):
+        ax.plot(100 * p_["plate_fraction"], 1e3 * p_["middle_minus_sides"], "o", ms=6)
+        ax.annotate(lab, (100 * p_["plate_fraction"], 1e3 * p_["middle_minus_sides"]),
+                    textcoords="offset points", xytext=(4, 4))
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("plate filled (%)")
+    ax.set_ylabel("middle minus sides (mm)")
+    ax.legend(fontsize=8)
+    ax.set_title(f"Surface height over the ingate minus at the sides, dx = {dx * 1e3:g} mm\n"
+                 f"(instants: averaged over frames within {100 * PROFILE_WINDOW:g} % of fill)"
+                 f"\nMade by: {cmd}", fontsize=8)
+    fig.savefig(out / "mound.png", dpi=110)
     plt.close(fig)
 
     # last to fill: first arrival on the front wall (the wall layer next to y = 0)
@@ -650,7 +674,7 @@ def main(args) -> int:
                   + (f"; 99% at {ft:.3f} s (V/Q = {s['ideal_fill_time']:.3f} s)" if ft else "")
                   + f"; particles outside the mould (max): {s['max_outside']}", file=sys.stderr)
             print(f"sphcast fill: pictures in {out}: fill_sequence.png fill_curve.png "
-                  "last_to_fill.png summary.json", file=sys.stderr)
+                  "mound.png last_to_fill.png summary.json", file=sys.stderr)
     except FillError as e:
         print(f"sphcast fill: error: {e}", file=sys.stderr)
         return 1
