@@ -52,7 +52,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
-    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1),
+    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1), reinit_surface(0),
     nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
@@ -70,11 +70,19 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     const std::string key = arg[iarg];
     if (key != "dt/cfl" && key != "dt/force" && key != "dt/visc" && key != "dt/max" &&
         key != "dt/min" && key != "shift" && key != "reinit" && key != "reinit/centroid" &&
-        key != "reinit/floor" && key != "reinit/every")
+        key != "reinit/floor" && key != "reinit/every" && key != "reinit/surface")
       error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
+    if (key == "reinit/surface") {
+      const std::string v = val;
+      if (v == "yes") reinit_surface = 1;
+      else if (v == "no") reinit_surface = 0;
+      else error->all(FLERR, "Fix sphcast/integrate: reinit/surface {} must be yes or no", val);
+      iarg += 2;
+      continue;
+    }
     const double x = sphcast::parse_number(error, "Fix sphcast/integrate", key, val);
     if (key == "dt/cfl") {
       adaptive = 1;
@@ -126,7 +134,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be below dt/max {}", dt_min, dt_max);
   for (int k = 3; k < narg; k += 2)
     if ((strcmp(arg[k], "reinit/centroid") == 0 || strcmp(arg[k], "reinit/floor") == 0 ||
-         strcmp(arg[k], "reinit/every") == 0) &&
+         strcmp(arg[k], "reinit/every") == 0 || strcmp(arg[k], "reinit/surface") == 0) &&
         !reinit_on)
       error->all(FLERR, "Fix sphcast/integrate: {} needs reinit", arg[k]);
   if (!adaptive) {
@@ -323,6 +331,9 @@ void FixSPHCastIntegrate::final_integrate()
      c_i = | sum_j W_ij (x_j - x_i) | / ( h sum_j W_ij )
      rho_i <- rho_i + THETA (max(S_i, F rho0) - rho_i)
                                 where c_i < reinit/centroid (default 0.15), F = reinit/floor
+     rho_i <- rho_i + THETA (F rho0 - rho_i)
+                                elsewhere (the surface, and a particle with no neighbour),
+                                where rho_i < F rho0, with reinit/surface yes
    The continuity form sum_j m_j v_ij . grad W_ij is the time derivative of S_i, so
    rho_i - S_i never changes along a particle's path: a particle made at rho0 with part of
    its kernel empty (an inlet layer, the free surface of the initial fluid, a stretched
@@ -330,7 +341,11 @@ void FixSPHCastIntegrate::final_integrate()
    lattice spacing (a foam). Where the kernel is complete (c_i small: the neighbours are
    spread evenly round the particle) the kernel sum is the particle's density, and the
    excess is relaxed away at the rate THETA per step. Free-surface particles (c_i large) are
-   left alone, so the surface is not put under tension.
+   not relaxed towards S (which would put the surface under tension). With reinit/surface yes
+   they are kept from falling below F rho0 instead: by the same invariant, a particle that
+   leaves the fluid or slides off a wall loses the kernel sum of the neighbours it left, and
+   a lone drop ends far below rho0, at a large tension that no physics here gives it (a free
+   surface is at the ambient pressure).
 ------------------------------------------------------------------------- */
 
 void FixSPHCastIntegrate::reinit_density()
@@ -367,9 +382,15 @@ void FixSPHCastIntegrate::reinit_density()
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double *s = rsum[i];
-    if (!(s[1] > 0.0)) continue;
-    const double c = std::sqrt(s[2] * s[2] + s[3] * s[3] + s[4] * s[4]) * ih / s[1];
-    if (c >= reinit_eps) continue;
+    const bool interior =
+        s[1] > 0.0 && std::sqrt(s[2] * s[2] + s[3] * s[3] + s[4] * s[4]) * ih / s[1] < reinit_eps;
+    if (!interior) {
+      if (reinit_surface) {
+        const double target = reinit_floor * rho0[type[i]];
+        if (rho[i] < target) rho[i] += theta * (target - rho[i]);
+      }
+      continue;
+    }
     const double S = (rmass ? rmass[i] : mass[type[i]]) * w0 + s[0];
     const double target = std::max(S, reinit_floor * rho0[type[i]]);
     if (target < rho[i] || S > rho[i]) rho[i] += theta * (target - rho[i]);

@@ -67,6 +67,7 @@ class FixSPHCastIntegrate : public Fix {
   int reinit_on;
   double reinit_theta, reinit_eps, reinit_floor;
   int reinit_every;
+  int reinit_surface;     // reinit/surface yes: the surface particles too, up to F rho0 only
   int nmax_sum;
   double **rsum;    // per owned + ghost atom: kernel sum, W sum, first moment (3)
   void reinit_density();

@@ -239,7 +239,64 @@ def test_reinit_every_n_steps_at_the_rate_of_n_steps():
     ("reinit 0.1 reinit/floor 1.2", "reinit/floor 1.2"),
     ("reinit 0.1 reinit/centroid 1", "reinit/centroid 1"),
     ("reinit", "reinit needs a value"),
+    ("reinit/surface yes", "reinit/surface needs reinit"),
+    ("reinit 0.1 reinit/surface maybe", "reinit/surface maybe must be yes or no"),
 ])
 def test_reinit_errors(args, word):
     cmds = [f"include {DECK}", "unfix int", f"fix int all sphcast/integrate {args}"]
     expect_error(cmds, ["sphcast/integrate", word], dict(dim=2, n=6))
+
+
+def _lone_drop(extra: str):
+    """One fluid particle starting half a spacing above a wall of 3 layers (2D, no gravity)
+    and moving straight up at 0.5 m/s: its continuity density loses the wall's kernel sum as
+    it leaves (rho - S is constant along its path). Returns rho/rho0 at the start and at the
+    end, and the lowest on the way."""
+    dx, h, c0 = 1.0e-3, 1.2e-3, 10.0
+    l = lmp()
+    for c in [
+        "units si", "dimension 2", "atom_style sph", "atom_modify map array",
+        "boundary p f p",
+        f"region box block 0 {20 * dx} {-3 * dx} {20 * dx} {-0.5 * dx} {0.5 * dx} units box",
+        "create_box 2 box", f"lattice sq {dx} origin 0.5 0.5 0.0",
+        f"region wall block INF INF INF 0 INF INF units box",
+        "create_atoms 2 region wall",
+        f"create_atoms 1 single {10.5 * dx} {0.5 * dx} 0.0 units box",
+        f"mass * {RHO0 * dx * dx}", "group fluid type 1", "group wall type 2",
+        f"set group all sph/rho {RHO0}", "velocity fluid set 0.0 0.5 0.0 units box",
+        "pair_style sphcast kernel cubic", f"pair_coeff * * {RHO0} {c0} 1.0e-3 {h}",
+        f"neighbor {0.3 * dx} bin", "neigh_modify every 1 delay 0 check yes",
+        "fix nrm all property/atom d2_nrm 3", "set group wall d2_nrm[2] 1.0",
+        "fix wallbc wall sphcast/wall fluid model adami normals nrm",
+        f"fix int fluid sphcast/integrate {extra}",
+        f"timestep {0.25 * h / c0}",
+        "thermo 1000",
+    ]:
+        l.command(c)
+    l.command("run 0")
+    # the fluid particle was created last: the highest ID, the last row
+    r0 = float(gather(l, "rho", 1)[-1])
+    lowest = r0
+    for _ in range(20):
+        l.command("run 20")
+        lowest = min(lowest, float(gather(l, "rho", 1)[-1]))
+    y = float(gather(l, "x", 3)[-1, 1])
+    r1 = float(gather(l, "rho", 1)[-1])
+    l.close()
+    return r0 / RHO0, r1 / RHO0, lowest / RHO0, y
+
+
+def test_surface_floor_keeps_a_lone_drop_at_rho0():
+    """reinit/surface yes: a particle leaving a wall (the tip of the metal front sliding off
+    a runner wall, a drop splashed off the sprue foot) keeps its density near F rho0 instead
+    of losing the wall's kernel sum (in the dx = 1 mm plate such a particle fell to 0.2 rho0
+    and crashed the run on a negative density)."""
+    _, r1_off, low_off, y = _lone_drop("reinit 0.02")
+    assert y > 3.0e-3                         # it left the wall's kernel (support 2.4 mm)
+    assert r1_off < 0.8                       # without: the wall's kernel sum is lost for good
+    _, r1_on, low_on, _ = _lone_drop("reinit 0.02 reinit/surface yes")
+    # with: it dips while it leaves the wall (in 160 steps; the relaxation's time constant
+    # is 1/THETA = 50 steps), less deep, and comes back to F rho0 (F = 1 by default)
+    assert low_on > low_off + 0.05 and r1_on > 0.99
+    _, r1_f, _, _ = _lone_drop("reinit 0.02 reinit/floor 0.95 reinit/surface yes")
+    assert 0.94 < r1_f < 0.97                 # up to F rho0 only, never above it
