@@ -470,6 +470,7 @@ double FixSPHCastIntegrate::adaptive_dt()
   double best = std::numeric_limits<double>::max();
   int which = 0;
   tagint who = 0;
+  double whorho = 0.0;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const int t = type[i];
@@ -485,6 +486,7 @@ double FixSPHCastIntegrate::adaptive_dt()
         best = lim[k];
         which = k;
         who = tag[i];
+        whorho = rho[i];
       }
   }
 
@@ -494,8 +496,14 @@ double FixSPHCastIntegrate::adaptive_dt()
   } in{best, comm->me}, out{0.0, 0};
   MPI_Allreduce(&in, &out, 1, MPI_DOUBLE_INT, MPI_MINLOC, world);
   if (out.value < dt_min) {
-    double info[2] = {(double) who, (double) which};
-    MPI_Bcast(info, 2, MPI_DOUBLE, out.rank, world);
+    double info[3] = {(double) who, (double) which, whorho};
+    MPI_Bcast(info, 3, MPI_DOUBLE, out.rank, world);
+    if (info[2] <= 0.0)    // the viscous limit of a negative density: say what happened
+      error->all(FLERR,
+                 "Fix sphcast/integrate: atom {} has density {:.6g} at step {}: the run has "
+                 "become unstable; use a smaller time step (dt/cfl), and for drops and a free "
+                 "surface under tension see reinit ... reinit/surface yes",
+                 (tagint) info[0], info[2], update->ntimestep);
     error->all(FLERR,
                "Fix sphcast/integrate: time step {:.6g} below dt/min {:.6g} at step {}: particle "
                "{} set it by the {}",
