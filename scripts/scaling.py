@@ -148,10 +148,16 @@ def run_one(work: Path, tag: str, ranks: int, weight: str, dx: float, tend: floa
 
 
 def table(results: dict, variants: list[tuple[int, str]]) -> list[str]:
-    base = None
-    lines = ["| ranks | fix balance weight | steps | median loop (s) | ms per step | speed-up | "
+    lines = ["| ranks | fix balance weight | deck | steps | median loop (s) | ms per step | speed-up | "
              + " | ".join(f"{s} (s, min-max)" for s in SECTIONS[:4]) + " | runs |",
-             "|" + "---|" * 11]
+             "|" + "---|" * 12]
+    # the speed-up of a variant is against the first 1-rank variant with the same deck
+    # variables (the part after "|"): the same code and deck on 1 and on N ranks
+    bases: dict[str, float] = {}
+    for rk, w in variants:
+        if rk == 1:
+            bases.setdefault(w.partition("|")[2],
+                             statistics.median(r["loop_s"] for r in results[f"{rk}:{w}"]))
     for rk, w in variants:
         runs = results[f"{rk}:{w}"]
         loops = [r["loop_s"] for r in runs]
@@ -160,15 +166,16 @@ def table(results: dict, variants: list[tuple[int, str]]) -> list[str]:
         copies = 1
         if isinstance(rk, str):                      # "2x1": independent copies at once
             copies = int(rk.split("x")[0])
-        if base is None and rk == 1:
-            base = med
+        base = bases.get(w.partition("|")[2])
         sp = f"{copies * base / med:.2f}" if base else "-"
-        if copies > 1:
-            w = f"{w} ({copies} independent 1-rank runs at once: the ceiling)"
         secs = " | ".join(f"{mid[s][0]:.1f}-{mid[s][2]:.1f}" if s in mid else "-"
                           for s in SECTIONS[:4])
-        wname = w if w.startswith("none") and "|" not in w else f"`{w}`"
-        lines.append(f"| {rk} | {wname} | {mid['steps']} | {med:.1f} | "
+        wpart, _, deck = w.partition("|")
+        wname = wpart if wpart.startswith("none") else f"`{wpart}`"
+        if copies > 1:
+            wname += f" ({copies} independent 1-rank runs at once: the ceiling)"
+        dname = f"`{deck}`" if deck else "defaults"
+        lines.append(f"| {rk} | {wname} | {dname} | {mid['steps']} | {med:.1f} | "
                      f"{1000 * med / mid['steps']:.2f} | {sp} | {secs} | "
                      f"{', '.join(f'{x:.1f}' for x in loops)} |")
     return lines
