@@ -75,12 +75,16 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     ("inlet", "guard"): {"lost", "rho", "energy", "progress"},
     ("jet", "buffer"): {"rho"},
     ("inlet", "buffer"): {"rho"},
+    # surface: reinit 0.02 + reinit/surface yes + c0fac 20 (session 9) has no entry: the dam
+    # breaks (dambreak_T8, inviscid, mpi) must pass every criterion
 }
 
 RUNS = [(c.name, s.label) for c in stability.CASES for s in c.setups]
 
 
 def _word(label: str) -> str:
+    if "reinit/surface" in label:
+        return "surface"
     if "buffer" in label:
         return "buffer"
     if "guard" in label:

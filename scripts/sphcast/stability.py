@@ -96,6 +96,9 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
          Setup("sphcast, Adami wall, guard", "dambreak/in.dambreak",
                {"wall": "adami", "guard": "yes"}),
          Setup("sphcast, paper wall", "dambreak/in.dambreak", {"wall": "paper"}),
+         # session 9: the surface floor (drops keep rho0) and a stiffer fluid (c0 = 20 sqrt(2gH))
+         Setup("sphcast, Adami wall, reinit/surface, c0 x2", "dambreak/in.dambreak",
+               {"wall": "adami", "reinit": 0.02, "rsurface": "yes", "c0fac": 20.0}),
          Setup("sphcast, stock sph/stationary wall", "dambreak/in.dambreak", {"wall": "stationary"}),
          Setup("stock sph/taitwater + sph/stationary", "dambreak/in.dambreak_stock",
                dict(extra_stock or {}), adaptive=False, column=STOCK)]
