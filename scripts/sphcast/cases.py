@@ -104,12 +104,18 @@ def _read_csv(path) -> np.ndarray:
     return np.array(rows)
 
 
+def monotone_front(T: np.ndarray, Z: np.ndarray):
+    """The front history as a strictly increasing Z(T) (the front never recedes), so that
+    T can be interpolated at a given Z."""
+    Zm = np.maximum.accumulate(Z)
+    keep = np.concatenate([[True], np.diff(Zm) > 0])
+    return T[keep], Zm[keep]
+
+
 def front_errors(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, align=(1.19, 1.44)) -> dict:
     """Front-time errors |dT|/T against the experiment, with the clock aligned as M&M did
     (T = 1.19 at Z = 1.44): the simulated front's time at each measured Z, shifted."""
-    Zm = np.maximum.accumulate(Z)    # the front never recedes
-    keep = np.concatenate([[True], np.diff(Zm) > 0])
-    Tm, Zm = T[keep], Zm[keep]
+    Tm, Zm = monotone_front(T, Z)
     t_align = np.interp(align[1], Zm, Tm)
     shift = align[0] - t_align
     sel = (ref[:, 1] >= align[1]) & (ref[:, 1] <= Zm.max())

@@ -30,15 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .cases import dambreak, front_errors, martin_moyce_front
+from .cases import dambreak, front_errors, martin_moyce_front, monotone_front
 
 ZMIN_SLOPE = 1.67
-
-
-def _monotone(T: np.ndarray, Z: np.ndarray):
-    Zm = np.maximum.accumulate(Z)
-    keep = np.concatenate([[True], np.diff(Zm) > 0])
-    return T[keep], Zm[keep]
 
 
 def best_shift_errors(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, zmin: float = 1.44) -> dict:
@@ -46,7 +40,7 @@ def best_shift_errors(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, zmin: float
     zmin <= Z <= the run's furthest front."""
     from scipy.optimize import minimize_scalar
 
-    Tm, Zm = _monotone(T, Z)
+    Tm, Zm = monotone_front(T, Z)
     sel = (ref[:, 1] >= zmin) & (ref[:, 1] <= Zm.max())
     Ts = np.interp(ref[sel, 1], Zm, Tm)
     Te = ref[sel, 0]
@@ -64,7 +58,7 @@ def best_shift_errors(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, zmin: float
 def slope_error(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, zmin: float = ZMIN_SLOPE) -> dict:
     """Surge speed dZ/dT, least squares over the measured Z >= zmin (the simulated T at those
     Z), against the experiment's fit over the same points."""
-    Tm, Zm = _monotone(T, Z)
+    Tm, Zm = monotone_front(T, Z)
     sel = (ref[:, 1] >= zmin) & (ref[:, 1] <= Zm.max())
     Zs = ref[sel, 1]
     s_exp = np.polyfit(ref[sel, 0], Zs, 1)[0]
@@ -96,7 +90,7 @@ def run_one(ndx: int, cache: Path) -> dict:
 
 def table(rows: list[dict]) -> str:
     lines = ["| a/dx | aligned (M&M) mean / max | clock shift | best shift mean / max | best shift "
-             "| slope dZ/dT (exp. %.3f) | slope error | lost / past first layer | wall time (s) |"
+             "| slope dZ/dT (exp. %.3f) | slope error | past the first wall layer | wall time (s) |"
              % rows[0]["slope_exp"],
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -104,7 +98,7 @@ def table(rows: list[dict]) -> str:
             f"| {r['ndx']} | {100 * r['mean_rel_err']:.2f} % / {100 * r['max_rel_err']:.2f} % "
             f"| {r['clock_shift']:.3f} | {100 * r['best_mean_rel_err']:.2f} % / "
             f"{100 * r['best_max_rel_err']:.2f} % | {r['best_shift']:.3f} | {r['slope_sim']:.3f} "
-            f"| {100 * r['slope_rel_err']:+.2f} % | 0 / {r['penetrated']} | {r['wall_s']:.0f} |")
+            f"| {100 * r['slope_rel_err']:+.2f} % | {r['penetrated']} | {r['wall_s']:.0f} |")
     return "\n".join(lines)
 
 
