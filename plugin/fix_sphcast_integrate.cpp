@@ -52,7 +52,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
-    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1), reinit_surface(0),
+    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1), reinit_surface(0), reinit_lattice(1), reinit_lat(nullptr), reinit_lat_pending(0),
     nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
@@ -70,11 +70,20 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     const std::string key = arg[iarg];
     if (key != "dt/cfl" && key != "dt/force" && key != "dt/visc" && key != "dt/max" &&
         key != "dt/min" && key != "shift" && key != "reinit" && key != "reinit/centroid" &&
-        key != "reinit/floor" && key != "reinit/every" && key != "reinit/surface")
+        key != "reinit/floor" && key != "reinit/every" && key != "reinit/surface" &&
+        key != "reinit/lattice")
       error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
+    if (key == "reinit/lattice") {
+      const std::string v = val;
+      if (v == "yes") reinit_lattice = 1;
+      else if (v == "no") reinit_lattice = 0;
+      else error->all(FLERR, "Fix sphcast/integrate: reinit/lattice {} must be yes or no", val);
+      iarg += 2;
+      continue;
+    }
     if (key == "reinit/surface") {
       const std::string v = val;
       if (v == "yes") reinit_surface = 1;
@@ -134,7 +143,8 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "Fix sphcast/integrate: dt/min {} must be below dt/max {}", dt_min, dt_max);
   for (int k = 3; k < narg; k += 2)
     if ((strcmp(arg[k], "reinit/centroid") == 0 || strcmp(arg[k], "reinit/floor") == 0 ||
-         strcmp(arg[k], "reinit/every") == 0 || strcmp(arg[k], "reinit/surface") == 0) &&
+         strcmp(arg[k], "reinit/every") == 0 || strcmp(arg[k], "reinit/surface") == 0 ||
+         strcmp(arg[k], "reinit/lattice") == 0) &&
         !reinit_on)
       error->all(FLERR, "Fix sphcast/integrate: {} needs reinit", arg[k]);
   if (!adaptive) {
@@ -168,6 +178,7 @@ FixSPHCastIntegrate::~FixSPHCastIntegrate()
   memory->destroy(rho_half);
   memory->destroy(rho_star);
   memory->destroy(rsum);
+  delete[] reinit_lat;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -208,6 +219,46 @@ void FixSPHCastIntegrate::init()
 
   if (utils::strmatch(update->integrate_style, "^respa"))
     error->all(FLERR, "Fix sphcast/integrate does not support run_style respa");
+
+  if (reinit_on) reinit_lattice_sums();
+}
+
+/* ----------------------------------------------------------------------
+   reinit/lattice: the kernel sum S of a particle on a simple cubic lattice at rest at rho0
+   is not rho0 but rho0 a^dim sum_n W(|n| a) (3D cubic spline, h = 1.2 dx: 1.00081 rho0;
+   2D: 0.99976 rho0). The inlet and sphcast mould make particles on that lattice at rho0,
+   where rho - S (invariant) is then -0.0008 rho0: relaxing rho to S would compress a fluid
+   at rest by that much. Per type, a = (m / rho0)^(1/dim); with per-atom masses, one a for
+   the group, the mean of (m / rho0)^(1/dim) over it (found at the first reinit step on which
+   the group has particles).
+------------------------------------------------------------------------- */
+
+void FixSPHCastIntegrate::reinit_lattice_sums()
+{
+  const int ntypes = atom->ntypes;
+  const int dim = domain->dimension;
+  delete[] reinit_lat;
+  reinit_lat = new double[ntypes + 1];
+  for (int t = 0; t <= ntypes; t++) reinit_lat[t] = 1.0;
+  reinit_lat_pending = 0;
+  if (!reinit_lattice) return;
+  auto *sp = dynamic_cast<PairSPHCast *>(pair);
+  if (!sp) return;
+  if (!atom->rmass) {
+    for (int t = 1; t <= ntypes; t++)
+      if (atom->mass_setflag && atom->mass_setflag[t] && rho0[t] > 0.0) {
+        const double a = std::pow(atom->mass[t] / rho0[t], 1.0 / dim);
+        reinit_lat[t] = std::pow(a, dim) * sp->lattice_sum(a);
+      }
+    return;
+  }
+  const double a = sphcast::mean_spacing(atom, groupbit, rho0, dim, world, -1.0);
+  if (a <= 0.0) {
+    reinit_lat_pending = 1;
+    return;
+  }
+  const double lat = std::pow(a, dim) * sp->lattice_sum(a);
+  for (int t = 1; t <= ntypes; t++) reinit_lat[t] = lat;
 }
 
 /* ----------------------------------------------------------------------
@@ -368,6 +419,7 @@ void FixSPHCastIntegrate::reinit_density()
     error->all(FLERR, "Fix sphcast/integrate: reinit needs pair sphcast's forces of step {} "
                       "(is 'pair_modify compute no' set?)", update->ntimestep);
   const double w0 = sp->reinit_sums(rsum, groupbit);
+  if (reinit_lat_pending) reinit_lattice_sums();
   if (force->newton_pair) comm->reverse_comm(this);
 
   double *rho = atom->rho;
@@ -391,7 +443,7 @@ void FixSPHCastIntegrate::reinit_density()
       }
       continue;
     }
-    const double S = (rmass ? rmass[i] : mass[type[i]]) * w0 + s[0];
+    const double S = ((rmass ? rmass[i] : mass[type[i]]) * w0 + s[0]) / reinit_lat[type[i]];
     const double target = std::max(S, reinit_floor * rho0[type[i]]);
     if (target < rho[i] || S > rho[i]) rho[i] += theta * (target - rho[i]);
   }

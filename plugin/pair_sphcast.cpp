@@ -736,6 +736,31 @@ double PairSPHCast::reinit_sums(double **ks, const int bit)
                                         : kernel_sums<CubicSpline<2>>(ks, bit);
 }
 
+double PairSPHCast::lattice_sum(const double a) const
+{
+  if (domain->dimension == 3)
+    return kernel_kind == KERNEL_WENDLAND ? lattice_sum_k<WendlandC2<3>>(a)
+                                          : lattice_sum_k<CubicSpline<3>>(a);
+  return kernel_kind == KERNEL_WENDLAND ? lattice_sum_k<WendlandC2<2>>(a)
+                                        : lattice_sum_k<CubicSpline<2>>(a);
+}
+
+template <class Kernel> double PairSPHCast::lattice_sum_k(const double a) const
+{
+  Kernel W;
+  W.set_h(h_global);
+  const int n = static_cast<int>(std::ceil(2.0 * h_global / a));
+  const int nz = domain->dimension == 3 ? n : 0;
+  double s = 0.0;
+  for (int i = -n; i <= n; i++)
+    for (int j = -n; j <= n; j++)
+      for (int k = -nz; k <= nz; k++) {
+        const double r = a * std::sqrt(double(i * i + j * j + k * k));
+        if (r < 2.0 * h_global) s += W.w(r);
+      }
+  return s;
+}
+
 template <class Kernel> double PairSPHCast::kernel_sums(double **ks, const int bit)
 {
   Kernel W;

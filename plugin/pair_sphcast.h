@@ -52,6 +52,9 @@ class PairSPHCast : public Pair {
   // the kernel sums of fix sphcast/integrate's reinit over this step's list, from the
   // positions packed by this step's compute() (packed_step): returns W(0)
   double reinit_sums(double **ks, int groupbit);
+  // sum of W(|n| a) over the simple cubic lattice n in Z^dim of spacing a (n = 0 included):
+  // the kernel sum per unit mass of a lattice at rest, the reference of reinit/lattice
+  double lattice_sum(double a) const;
   bigint packed_step;
   struct alignas(32) Position {    // packed per step (see part_ below)
     double x[3];
@@ -93,6 +96,7 @@ class PairSPHCast : public Pair {
   void allocate();
   void precompute();
   template <class Kernel> double kernel_sums(double **, int);
+  template <class Kernel> double lattice_sum_k(double a) const;
   int nmax_gradc;
 
   // dummy-particle walls, supplied by fix sphcast/wall

@@ -58,22 +58,68 @@ def one_step(extra: str = "", steps: int = 1):
     return x, rho
 
 
-def expected(rho, S, theta, floor=1.0):
+def lattice_sum_2d(a, h):
+    """a^2 sum_n W(|n| a) over the square lattice (reinit/lattice's reference)."""
+    k = int(np.ceil(2 * h / a))
+    i, j = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1))
+    return a * a * wendland2d(a * np.hypot(i, j), h).sum()
+
+
+def cubic3d(r, h):
+    q = r / h
+    return 1.0 / (np.pi * h ** 3) * np.where(q < 1.0, 1.0 - 1.5 * q * q + 0.75 * q ** 3,
+                                             np.where(q < 2.0, 0.25 * (2.0 - q) ** 3, 0.0))
+
+
+def test_a_lattice_at_rest_stays_at_rho0():
+    """A periodic simple cubic lattice at rest at rho0 (3D, cubic spline, h = 1.2 dx: the
+    inlet's and sphcast mould's lattice) has the kernel sum S = 1.00081 rho0. With
+    reinit/lattice yes (default) reinit leaves it at rho0 (to 1e-12); with no, reinit
+    compresses it to S (found in session 10: in the 3 m/s jet at c0 = 78 m/s that is
+    11 kPa in the slot, which blew the jet up to 4 m/s)."""
+    a, h = 1.0e-3, 1.2e-3
+    k = 3
+    i, j, l = np.meshgrid(*(np.arange(-k, k + 1),) * 3)
+    S = a ** 3 * cubic3d(a * np.sqrt(i * i + j * j + l * l), h).sum()
+    assert 1.0007 < S < 1.0009
+    for lat, want in (("yes", 1.0), ("no", S)):
+        l_ = lmp()
+        for c in ["units si", "dimension 3", "atom_style sph", "boundary p p p",
+                  "region box block 0 0.008 0 0.008 0 0.008", "create_box 1 box",
+                  "lattice sc 0.001 origin 0.5 0.5 0.5", "create_atoms 1 box",
+                  "mass 1 $(1000.0*0.001^3)", "set group all sph/rho 1000.0",
+                  "pair_style sphcast kernel cubic", "pair_coeff 1 1 1000.0 10.0 0.0 0.0012",
+                  "neighbor 0.0003 bin",
+                  f"fix int all sphcast/integrate reinit 1.0 reinit/lattice {lat}",
+                  "timestep 1e-6", "run 3"]:
+            l_.command(c)
+        rho = gather(l_, "rho", 1)
+        l_.close()
+        assert np.abs(rho / 1000.0 - want).max() < 1e-12, (lat, rho.min(), rho.max())
+
+
+def expected(rho, S, theta, floor=1.0, lattice=True):
+    if lattice:
+        S = S / lattice_sum_2d(DX, H)
     target = np.maximum(S, floor * RHO0)
     move = (target < rho) | (S > rho)
     return np.where(move, rho + theta * (target - rho), rho)
 
 
 def test_reinit_is_the_documented_relaxation():
-    """rho_i <- rho_i + THETA (max(S_i, F rho0) - rho_i), S_i the kernel sum, to 1e-12."""
+    """rho_i <- rho_i + THETA (max(S_i / L, F rho0) - rho_i), S_i the kernel sum and L the
+    square lattice's a^2 sum_n W(|n| a) (reinit/lattice yes, the default; L = 1 with no),
+    to 1e-12."""
     x0, rho0 = one_step()
-    for floor in (1.0, 0.95):
-        x1, rho1 = one_step(f"reinit 0.5 reinit/centroid 0.99 reinit/floor {floor}")
+    assert abs(lattice_sum_2d(DX, H) - 1.0) > 1e-4     # the normalisation is visible here
+    for floor, lat in ((1.0, "yes"), (0.95, "yes"), (1.0, "no")):
+        x1, rho1 = one_step(f"reinit 0.5 reinit/centroid 0.99 reinit/floor {floor} "
+                            f"reinit/lattice {lat}")
         assert np.abs(x1 - x0).max() == 0.0    # applied after the step: positions untouched
         S, c = kernel_sums(x1, N * DX)
         assert c.max() < 0.99
         assert np.abs(S / RHO0 - 1.0).max() > 0.02    # the disordered block: S far from rho
-        want = expected(rho0, S, 0.5, floor)
+        want = expected(rho0, S, 0.5, floor, lattice=lat == "yes")
         assert np.abs(rho1 - want).max() <= 1e-12 * RHO0
         assert np.abs(rho1 - rho0).max() > 1e-3 * RHO0
 
@@ -241,6 +287,8 @@ def test_reinit_every_n_steps_at_the_rate_of_n_steps():
     ("reinit", "reinit needs a value"),
     ("reinit/surface yes", "reinit/surface needs reinit"),
     ("reinit 0.1 reinit/surface maybe", "reinit/surface maybe must be yes or no"),
+    ("reinit/lattice no", "reinit/lattice needs reinit"),
+    ("reinit 0.1 reinit/lattice 1", "reinit/lattice 1 must be yes or no"),
 ])
 def test_reinit_errors(args, word):
     cmds = [f"include {DECK}", "unfix int", f"fix int all sphcast/integrate {args}"]

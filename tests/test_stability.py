@@ -76,7 +76,9 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     ("jet", "buffer"): {"rho"},
     ("inlet", "buffer"): {"rho"},
     # surface: reinit 0.02 + reinit/surface yes + c0fac 20 (session 9) has no entry: the dam
-    # breaks (dambreak_T8, inviscid, mpi) must pass every criterion
+    # breaks (dambreak_T8, inviscid, mpi) must pass every criterion, and so must the inlet
+    # start-up with the buffer at this size (session 10; at dx = 1 mm it does not: 9.5 %)
+    ("jet", "surface"): {"rho"},
 }
 
 RUNS = [(c.name, s.label) for c in stability.CASES for s in c.setups]

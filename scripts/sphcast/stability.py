@@ -107,7 +107,11 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
 
 def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
     extra = [Setup("sphcast, Adami wall, inlet buffer 3", deck,
-                   {"style": "sphcast", "wall": "adami", "buffer": 3})] if buffer else []
+                   {"style": "sphcast", "wall": "adami", "buffer": 3}),
+             # session 10: the dam break's surviving setup with the inflow buffer
+             Setup("sphcast, Adami wall, inlet buffer 3, reinit/surface, c0 x2", deck,
+                   {"style": "sphcast", "wall": "adami", "buffer": 3, "reinit": 0.02,
+                    "rsurface": "yes", "c0fac": 20.0})] if buffer else []
     return [Setup("sphcast, Adami wall", deck, {"style": "sphcast", "wall": "adami"}), *extra,
             Setup("sphcast, Adami wall, guard", deck,
                   {"style": "sphcast", "wall": "adami", "guard": "yes"}),
