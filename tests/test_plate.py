@@ -4,7 +4,7 @@
 is rho0 Q t within one layer all the time and rho0 V at the end, the pour is never held, the
 cavity is full (97 % of its lattice sites hold metal) within 5 % of V/Q, the metal packs at
 one particle per lattice site, and the free surface in the plate is higher in the middle than
-at the sides (t3)."""
+at the sides (t3); and (issue 7) 1 rank fills like 2 to t = 1.2 s, within 1 % of the cavity."""
 
 from __future__ import annotations
 
@@ -144,3 +144,34 @@ def test_metal_packs_at_the_lattice_density(plate_run):
         n = np.all((x >= a) & (x <= b), axis=1).sum()
         packing = n * DX**3 / np.prod(np.asarray(b) - np.asarray(a))
         assert 0.97 < packing < 1.03, (name, packing)
+
+
+def test_one_rank_fills_like_two(plate_run, tmp_path):
+    """Issue 7: the plate's fill curve on 1 rank within 1 % of the 2-rank run's (the
+    fixture's), to t = 1.2 s (half the fill: the sprue, the runner and the plate's first
+    half, the splash at the gate). The runs are not the same to the bit (the sums run in
+    another order on 2 ranks and the splash is chaotic), so the fill fractions are compared:
+    the largest |difference| over the rows of fill.txt (interpolated onto one set of times),
+    as a fraction of the cavity, below 0.01 (measured in session 5 at the 24 dump times:
+    0.0067; this test in session 10: 0.0054 at t = 0.45 s, the fill at 0.53 by 1.2 s)."""
+    out2, _, fill2, _ = plate_run
+    out1 = tmp_path / "plate_1rank"
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
+           "-o", str(out1), "--np", "1", "--quiet", "--no-pictures", "-var", "tend", "1.2",
+           "-var", "dump", "0.2"]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=1800)
+    assert p.returncode == 0, p.stderr[-3000:]
+    fill1 = fillmod.read_fill(out1)
+    assert fill1[-1, 0] >= 1.19, fill1[-1]
+    t = fill1[(fill1[:, 0] > 0.0) & (fill1[:, 0] <= 1.2), 0]
+    f1 = np.interp(t, fill1[:, 0], fill1[:, 1])
+    f2 = np.interp(t, fill2[:, 0], fill2[:, 1])
+    assert f2[-1] > 0.3, f2[-1]                      # the metal is well into the plate by then
+    d = np.abs(f1 - f2)
+    assert d.max() < 0.01, (d.max(), t[np.argmax(d)])
+    # the injected mass (column 6) is the same schedule on both: to one layer
+    m1 = np.interp(t, fill1[:, 0], fill1[:, 6])
+    m2 = np.interp(t, fill2[:, 0], fill2[:, 6])
+    assert np.abs(m1 - m2).max() <= 26 * RHO0 * DX**3, np.abs(m1 - m2).max()
