@@ -76,19 +76,9 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
-    if (key == "reinit/lattice") {
-      const std::string v = val;
-      if (v == "yes") reinit_lattice = 1;
-      else if (v == "no") reinit_lattice = 0;
-      else error->all(FLERR, "Fix sphcast/integrate: reinit/lattice {} must be yes or no", val);
-      iarg += 2;
-      continue;
-    }
-    if (key == "reinit/surface") {
-      const std::string v = val;
-      if (v == "yes") reinit_surface = 1;
-      else if (v == "no") reinit_surface = 0;
-      else error->all(FLERR, "Fix sphcast/integrate: reinit/surface {} must be yes or no", val);
+    if (key == "reinit/lattice" || key == "reinit/surface") {
+      (key == "reinit/lattice" ? reinit_lattice : reinit_surface) =
+          sphcast::parse_yes_no(error, "Fix sphcast/integrate", key, val);
       iarg += 2;
       continue;
     }

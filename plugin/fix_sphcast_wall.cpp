@@ -187,13 +187,9 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
                             "[0, 0.5]", cmd, val);
       }
     } else if (key == "tension") {
-      if (val == "no") tension = 0;
-      else if (val == "yes") tension = 1;
-      else error->all(FLERR, "{}: tension {} must be yes or no", cmd, val);
+      tension = sphcast::parse_yes_no(error, cmd, key, val.c_str());
     } else if (key == "kgc") {
-      if (val == "no") kgc = 0;
-      else if (val == "yes") kgc = 1;
-      else error->all(FLERR, "{}: kgc {} must be yes or no", cmd, val);
+      kgc = sphcast::parse_yes_no(error, cmd, key, val.c_str());
     } else if (key == "velocity") {
       for (int k = 0; k < 3; k++) vwall[k] = parse_number(error, cmd, key, arg[iarg + 1 + k]);
       moving = (vwall[0] != 0.0 || vwall[1] != 0.0 || vwall[2] != 0.0);

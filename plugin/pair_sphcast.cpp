@@ -203,9 +203,7 @@ void PairSPHCast::settings(int narg, char **arg)
                    "none)",
                    val);
     } else if (key == "kgc") {
-      if (val == "yes") kgc_on = 1;
-      else if (val == "no") kgc_on = 0;
-      else error->all(FLERR, "Pair style sphcast: kgc {} must be yes or no", val);
+      kgc_on = sphcast::parse_yes_no(error, "Pair style sphcast", key, val.c_str());
     } else if (key == "tensile") {
       if (val == "yes" || val == "no") {
         tensile_on = val == "yes";

@@ -45,6 +45,16 @@ inline int parse_int(LAMMPS_NS::Error *error, const std::string &cmd, const std:
   return (int) x;
 }
 
+// A yes|no value of keyword `key` of command `cmd` as 1|0; a clear ERROR otherwise.
+inline int parse_yes_no(LAMMPS_NS::Error *error, const std::string &cmd, const std::string &key,
+                        const char *val)
+{
+  const std::string v = val;
+  if (v == "yes") return 1;
+  if (v != "no") error->all(FLERR, "{}: {} {} must be yes or no", cmd, key, val);
+  return 0;
+}
+
 // A type range (I, *, I*, *J, I*J) within 1..ntypes; a clear ERROR otherwise. Parsed here,
 // not with utils::bounds, which throws (and aborts LAMMPS) on a bound beyond the range of a
 // long such as 1*99999999999999999999.
