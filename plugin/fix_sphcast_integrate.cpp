@@ -52,7 +52,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
-    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1), reinit_surface(0), reinit_lattice(1), reinit_lat(nullptr), reinit_lat_pending(0),
+    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1), reinit_surface(0), reinit_shepard(0), reinit_lattice(1), reinit_lat(nullptr), reinit_lat_pending(0),
     nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
@@ -61,7 +61,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   global_freq = 1;
   extvector = 0;
   comm_forward = 4;
-  comm_reverse = 5;
+  comm_reverse = 6;
   restart_global = 1;
   restart_peratom = 1;
 
@@ -71,11 +71,21 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     if (key != "dt/cfl" && key != "dt/force" && key != "dt/visc" && key != "dt/max" &&
         key != "dt/min" && key != "shift" && key != "reinit" && key != "reinit/centroid" &&
         key != "reinit/floor" && key != "reinit/every" && key != "reinit/surface" &&
-        key != "reinit/lattice")
+        key != "reinit/target" && key != "reinit/lattice")
       error->all(FLERR, "Fix sphcast/integrate: unknown keyword {}", key);
     if (iarg + 1 >= narg)
       error->all(FLERR, "Fix sphcast/integrate: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
+    if (key == "reinit/target") {
+      if (strcmp(val, "kernel") == 0)
+        reinit_shepard = 0;
+      else if (strcmp(val, "shepard") == 0)
+        reinit_shepard = 1;
+      else
+        error->all(FLERR, "Fix sphcast/integrate: reinit/target {} must be kernel or shepard", val);
+      iarg += 2;
+      continue;
+    }
     if (key == "reinit/lattice" || key == "reinit/surface") {
       (key == "reinit/lattice" ? reinit_lattice : reinit_surface) =
           sphcast::parse_yes_no(error, "Fix sphcast/integrate", key, val);
@@ -134,7 +144,7 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
   for (int k = 3; k < narg; k += 2)
     if ((strcmp(arg[k], "reinit/centroid") == 0 || strcmp(arg[k], "reinit/floor") == 0 ||
          strcmp(arg[k], "reinit/every") == 0 || strcmp(arg[k], "reinit/surface") == 0 ||
-         strcmp(arg[k], "reinit/lattice") == 0) &&
+         strcmp(arg[k], "reinit/target") == 0 || strcmp(arg[k], "reinit/lattice") == 0) &&
         !reinit_on)
       error->all(FLERR, "Fix sphcast/integrate: {} needs reinit", arg[k]);
   if (!adaptive) {
@@ -394,14 +404,14 @@ void FixSPHCastIntegrate::reinit_density()
   if (atom->nmax > nmax_sum) {
     nmax_sum = atom->nmax;
     memory->destroy(rsum);
-    memory->create(rsum, nmax_sum, 5, "sphcast/integrate:rsum");
+    memory->create(rsum, nmax_sum, 6, "sphcast/integrate:rsum");
   }
   // only the integrated particles' sums are accumulated (owned and, with newton, ghost)
   const int nall = atom->nlocal + atom->nghost;
   const int *gmask = atom->mask;
   for (int i = 0; i < nall; i++)
     if (gmask[i] & groupbit)
-      for (int k = 0; k < 5; k++) rsum[i][k] = 0.0;
+      for (int k = 0; k < 6; k++) rsum[i][k] = 0.0;
   // the sums over the pair style's list, from the positions it packed for this step's forces
   // (pass 1 of its force loop, then the sums); W(0) is the particle's own term
   auto *sp = dynamic_cast<PairSPHCast *>(pair);
@@ -426,6 +436,18 @@ void FixSPHCastIntegrate::reinit_density()
     const double *s = rsum[i];
     const bool interior =
         s[1] > 0.0 && std::sqrt(s[2] * s[2] + s[3] * s[3] + s[4] * s[4]) * ih / s[1] < reinit_eps;
+    const double mi = rmass ? rmass[i] : mass[type[i]];
+    if (reinit_shepard) {
+      // the Shepard mean of the densities around the particle, itself included: its
+      // neighbours' force-time densities (those the pair style packed), its own of now
+      const double shep = (mi * w0 + s[0]) / (mi * w0 / rho[i] + s[5]);
+      const double target = std::max(shep, reinit_floor * rho0[type[i]]);
+      if (interior)
+        rho[i] += theta * (target - rho[i]);
+      else if (reinit_surface)
+        rho[i] += theta * (target - rho[i]);
+      continue;
+    }
     if (!interior) {
       if (reinit_surface) {
         const double target = reinit_floor * rho0[type[i]];
@@ -433,7 +455,7 @@ void FixSPHCastIntegrate::reinit_density()
       }
       continue;
     }
-    const double S = ((rmass ? rmass[i] : mass[type[i]]) * w0 + s[0]) / reinit_lat[type[i]];
+    const double S = (mi * w0 + s[0]) / reinit_lat[type[i]];
     const double target = std::max(S, reinit_floor * rho0[type[i]]);
     if (target < rho[i] || S > rho[i]) rho[i] += theta * (target - rho[i]);
   }
@@ -720,7 +742,7 @@ int FixSPHCastIntegrate::pack_reverse_comm(int n, int first, double *buf)
   int m = 0;
   const int *mask = atom->mask;
   for (int i = first; i < first + n; i++)
-    for (int k = 0; k < 5; k++) buf[m++] = (mask[i] & groupbit) ? rsum[i][k] : 0.0;
+    for (int k = 0; k < 6; k++) buf[m++] = (mask[i] & groupbit) ? rsum[i][k] : 0.0;
   return m;
 }
 
@@ -728,7 +750,7 @@ void FixSPHCastIntegrate::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
   for (int i = 0; i < n; i++)
-    for (int k = 0; k < 5; k++) rsum[list[i]][k] += buf[m++];
+    for (int k = 0; k < 6; k++) rsum[list[i]][k] += buf[m++];
 }
 
 double FixSPHCastIntegrate::memory_usage()

@@ -790,6 +790,7 @@ template <class Kernel> double PairSPHCast::kernel_sums(double **ks, const int b
         if (ini) {
           double *s = ks[i];
           s[0] += part[j].m * w;
+          s[5] += part[j].m * part[j].irho * w;
           s[1] += w;
           s[2] += w * d0;
           s[3] += w * d1;
@@ -798,6 +799,7 @@ template <class Kernel> double PairSPHCast::kernel_sums(double **ks, const int b
         if (inj) {
           double *s = ks[j];
           s[0] += mi * w;
+          s[5] += mi * part[i].irho * w;
           s[1] += w;
           s[2] -= w * d0;
           s[3] -= w * d1;

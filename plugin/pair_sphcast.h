@@ -50,7 +50,8 @@ class PairSPHCast : public Pair {
   double **gradc;
 
   // the kernel sums of fix sphcast/integrate's reinit over this step's list, from the
-  // positions packed by this step's compute() (packed_step): returns W(0)
+  // positions packed by this step's compute() (packed_step), 6 per particle: sum m W,
+  // sum W, sum W (x_j - x_i) (3), sum (m / rho) W (the Shepard volume); returns W(0)
   double reinit_sums(double **ks, int groupbit);
   // sum of W(|n| a) over the simple cubic lattice n in Z^dim of spacing a (n = 0 included):
   // the kernel sum per unit mass of a lattice at rest, the reference of reinit/lattice

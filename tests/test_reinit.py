@@ -82,7 +82,7 @@ def test_a_lattice_at_rest_stays_at_rho0():
     i, j, l = np.meshgrid(*(np.arange(-k, k + 1),) * 3)
     S = a ** 3 * cubic3d(a * np.sqrt(i * i + j * j + l * l), h).sum()
     assert 1.0007 < S < 1.0009
-    for lat, want in (("yes", 1.0), ("no", S)):
+    for lat, want in (("yes", 1.0), ("no", S), ("yes reinit/target shepard", 1.0)):
         l_ = lmp()
         for c in ["units si", "dimension 3", "atom_style sph", "boundary p p p",
                   "region box block 0 0.008 0 0.008 0 0.008", "create_box 1 box",
@@ -122,6 +122,54 @@ def test_reinit_is_the_documented_relaxation():
         want = expected(rho0, S, 0.5, floor, lattice=lat == "yes")
         assert np.abs(rho1 - want).max() <= 1e-12 * RHO0
         assert np.abs(rho1 - rho0).max() > 1e-3 * RHO0
+
+
+def shepard_means(x, rho_self, rho, box):
+    """(m W(0) + sum_j m W_ij) / (m W(0) / rho_self_i + sum_j (m / rho_j) W_ij) on the
+    periodic 2D block: the Shepard mean of the densities around each particle, itself
+    included."""
+    m = RHO0 * DX * DX
+    t = cKDTree(np.mod(x[:, :2], box), boxsize=box)
+    pairs = t.query_pairs(2.0 * H, output_type="ndarray")
+    d = x[pairs[:, 1], :2] - x[pairs[:, 0], :2]
+    d -= box * np.round(d / box)
+    w = wendland2d(np.linalg.norm(d, axis=1), H)
+    w0 = wendland2d(0.0, H)
+    num = np.full(len(x), m * w0)
+    den = m * w0 / rho_self
+    for a, b in ((0, 1), (1, 0)):
+        np.add.at(num, pairs[:, a], m * w)
+        np.add.at(den, pairs[:, a], m / rho[pairs[:, b]] * w)
+    return num / den
+
+
+def test_shepard_target_is_the_documented_mean():
+    """reinit/target shepard: rho_i <- rho_i + THETA (max(<rho>_i, F rho0) - rho_i) with
+    <rho>_i the Shepard mean of the neighbours' force-time densities rho* (rho* = rho + dt
+    drho of the step's start: the densities the pair style packed) and the particle's own
+    density after the step, at the step's positions, to 1e-12;
+    on a lattice at rest at rho0 it is rho0 exactly, and it takes the block's 1 % density
+    noise down (THETA = 1)."""
+    l = lmp(dict(dim=2, n=N))
+    l.file(str(DECK))
+    rho_n, drho_n = gather(l, "rho", 1), gather(l, "drho", 1)
+    dt = l.extract_global("dt")
+    l.close()
+    dtf = 0.5 * dt
+    rho_star = (rho_n + dtf * drho_n) + dtf * drho_n
+    x0, rho_plain = one_step()
+    for floor, theta in ((0.5, 0.5), (1.0, 0.5), (0.5, 1.0)):
+        x1, rho1 = one_step(f"reinit {theta} reinit/centroid 0.99 reinit/floor {floor} "
+                            "reinit/target shepard")
+        assert np.abs(x1 - x0).max() == 0.0
+        mean = shepard_means(x1, rho_plain, rho_star, N * DX)
+        target = np.maximum(mean, floor * RHO0)
+        want = rho_plain + theta * (target - rho_plain)
+        assert np.abs(rho1 - want).max() <= 1e-12 * RHO0, (floor, theta)
+        if floor == 0.5 and theta == 1.0:
+            # a smoothing: the spread of the 1 % noise shrinks, the mean stays
+            assert np.std(rho1) < 0.5 * np.std(rho_plain)
+            assert abs(rho1.mean() - rho_plain.mean()) < 1e-3 * RHO0
 
 
 def test_centroid_threshold_leaves_lopsided_particles_alone():
@@ -289,6 +337,8 @@ def test_reinit_every_n_steps_at_the_rate_of_n_steps():
     ("reinit 0.1 reinit/surface maybe", "reinit/surface maybe must be yes or no"),
     ("reinit/lattice no", "reinit/lattice needs reinit"),
     ("reinit 0.1 reinit/lattice 1", "reinit/lattice 1 must be yes or no"),
+    ("reinit/target shepard", "reinit/target needs reinit"),
+    ("reinit 0.1 reinit/target mean", "reinit/target mean must be kernel or shepard"),
 ])
 def test_reinit_errors(args, word):
     cmds = [f"include {DECK}", "unfix int", f"fix int all sphcast/integrate {args}"]

@@ -79,12 +79,19 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     # breaks (dambreak_T8, inviscid, mpi) must pass every criterion, and so must the inlet
     # start-up with the buffer at this size (session 10; at dx = 1 mm it does not: 9.5 %)
     ("jet", "surface"): {"rho"},
+    # shepard: guard + reinit 0.1 towards the Shepard mean density + reinit/surface yes +
+    # c0fac 20 (session 11) has no entry but the jet's: every other case must pass every
+    # criterion at this size (measured 2026-12-21: 0.6 % in the dam breaks, baffle 2.4 %,
+    # inlet 1.7 %); the jet at dx = 2 mm: 4.9 % at its start (t = 5 ms)
+    ("jet", "shepard"): {"rho"},
 }
 
 RUNS = [(c.name, s.label) for c in stability.CASES for s in c.setups]
 
 
 def _word(label: str) -> str:
+    if "Shepard" in label:
+        return "shepard"
     if "reinit/surface" in label:
         return "surface"
     if "buffer" in label:
@@ -185,6 +192,33 @@ def test_judge_inlet_particles_and_energy_are_not_lost_or_gained():
     assert _judge(r)["survived"]
     r[-1, c["nfluid"]] -= 1
     assert _judge(r)["fail_kinds"] == ["lost"]
+
+
+def test_judge_outflow_through_the_gate_is_not_lost():
+    """Particles an outflow boundary of the deck took out (nout: the jet's gate, after the
+    pour) count as neither lost nor present; one more missing particle is lost."""
+    c = {k: i for i, k in enumerate(stability.COLUMNS)}
+    r = _rows()
+    out = np.minimum(np.arange(len(r)), 7)
+    r[:, c["nout"]] = out
+    r[:, c["nfluid"]] = 100 - out
+    v = _judge(r)
+    assert v["survived"], v["fails"]
+    assert v["lost"] == 0 and v["nout"] == 7
+    r[-1, c["nfluid"]] -= 1
+    assert _judge(r)["fail_kinds"] == ["lost"]
+
+
+def test_read_diag_pads_the_files_of_earlier_sessions(tmp_path):
+    """A diagnostics file of 16 columns (before nover, drho_bulk) or of 18 (before nout) is
+    read with the missing columns as NaN (nover, drho_bulk) and 0 (nout)."""
+    f = tmp_path / "d"
+    f.write_text("# header\n" + " ".join(["1"] * 16) + "\n" + " ".join(["2"] * 18) + "\n")
+    rows = stability.read_diag(f)
+    c = {k: i for i, k in enumerate(stability.COLUMNS)}
+    assert rows.shape == (2, len(stability.COLUMNS))
+    assert np.isnan(rows[0, c["nover"]]) and rows[0, c["nout"]] == 0
+    assert rows[1, c["drho_bulk"]] == 2 and rows[1, c["nout"]] == 0
 
 
 def test_judge_fixed_step_and_failed_run():

@@ -56,8 +56,9 @@ RHO_TOL = 0.03          # max |rho/rho0 - 1|
 ENERGY_TOL = 0.01       # (E - E0 - E_in) / (M g L)
 DT_FLOOR = 0.1          # min dt / dt(step 0), adaptive setups
 COLUMNS = ["step", "time", "dt", "atoms", "nfluid", "drho_max", "drho_sum", "ke", "sum_my",
-           "inside", "vmax", "mass", "nin", "ein", "progress", "ymax", "nover", "drho_bulk"]
+           "inside", "vmax", "mass", "nin", "ein", "progress", "ymax", "nover", "drho_bulk", "nout"]
 N_BASE = 16             # the columns before nover and drho_bulk (files of earlier sessions end there)
+N_OUT = 18              # the columns before nout (files of sessions 9-10 end there: no outflow)
 
 
 @dataclass
@@ -91,6 +92,11 @@ A = 0.05715                        # the dam-break column width (in.dambreak)
 STOCK = "stock (sph/taitwater(/morris) + fix sph + sph/stationary)"
 
 
+SHEPARD = "sphcast, Adami wall, guard, Shepard reinit, c0 x2"
+_SHEPARD_VARS = {"guard": "yes", "reinit": 0.1, "rsurface": "yes", "rtarget": "shepard",
+                 "c0fac": 20.0}
+
+
 def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
     s = [Setup("sphcast, Adami wall", "dambreak/in.dambreak", {"wall": "adami"}),
          Setup("sphcast, Adami wall, guard", "dambreak/in.dambreak",
@@ -99,6 +105,9 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
          # session 9: the surface floor (drops keep rho0) and a stiffer fluid (c0 = 20 sqrt(2gH))
          Setup("sphcast, Adami wall, reinit/surface, c0 x2", "dambreak/in.dambreak",
                {"wall": "adami", "reinit": 0.02, "rsurface": "yes", "c0fac": 20.0}),
+         # session 11: reinit towards the Shepard mean density (a density filter) at 0.1 per
+        # step, with the wall's guard (the casting deck's default)
+         Setup(SHEPARD, "dambreak/in.dambreak", {"wall": "adami", **_SHEPARD_VARS}),
          Setup("sphcast, stock sph/stationary wall", "dambreak/in.dambreak", {"wall": "stationary"}),
          Setup("stock sph/taitwater + sph/stationary", "dambreak/in.dambreak_stock",
                dict(extra_stock or {}), adaptive=False, column=STOCK)]
@@ -111,7 +120,11 @@ def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
              # session 10: the dam break's surviving setup with the inflow buffer
              Setup("sphcast, Adami wall, inlet buffer 3, reinit/surface, c0 x2", deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3, "reinit": 0.02,
-                    "rsurface": "yes", "c0fac": 20.0})] if buffer else []
+                    "rsurface": "yes", "c0fac": 20.0}),
+             # session 11: the same with reinit towards the Shepard mean density
+             Setup("sphcast, Adami wall, inlet buffer 3, guard, Shepard reinit, c0 x2", deck,
+                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_SHEPARD_VARS})] \
+        if buffer else [Setup(SHEPARD, deck, {"style": "sphcast", "wall": "adami", **_SHEPARD_VARS})]
     return [Setup("sphcast, Adami wall", deck, {"style": "sphcast", "wall": "adami"}), *extra,
             Setup("sphcast, Adami wall, guard", deck,
                   {"style": "sphcast", "wall": "adami", "guard": "yes"}),
@@ -192,7 +205,9 @@ def read_diag(path: Path) -> np.ndarray:
             continue
         parts = line.split()
         if len(parts) == N_BASE:
-            parts += ["nan"] * (len(COLUMNS) - N_BASE)   # a file written before nover, drho_bulk
+            parts += ["nan"] * (N_OUT - N_BASE)   # a file written before nover, drho_bulk
+        if len(parts) == N_OUT:
+            parts += ["0"]                        # before nout: no outflow boundary
         if len(parts) != len(COLUMNS):
             continue                           # a row cut off by a crash
         rows.append([float(p) for p in parts])   # 'nan', '-nan', 'inf' parse as floats
@@ -225,8 +240,11 @@ def judge(rows: np.ndarray, *, g: float, lref: float, adaptive: bool, finished: 
         bad = int(np.argmax(~np.isfinite(base).all(axis=1)))
         out["first_nonfinite_step"] = int(r["step"][bad]) if np.isfinite(r["step"][bad]) else None
         fail("nan", "NaN/inf")
-    n0 = r["nfluid"][0] - r["nin"][0]
-    lost = n0 + r["nin"] - r["nfluid"]
+    # particles an outflow boundary of the deck took out (the jet's gate) left the cavity
+    # through its opening: counted, and not lost
+    n0 = r["nfluid"][0] - r["nin"][0] + r["nout"][0]
+    lost = n0 + r["nin"] - r["nout"] - r["nfluid"]
+    out["nout"] = int(np.nanmax(r["nout"])) if np.isfinite(r["nout"]).any() else 0
     out["lost"] = int(np.nanmax(lost)) if np.isfinite(lost).any() else -1
     if not out["lost"] == 0:
         fail("lost", f"lost {out['lost']}")
