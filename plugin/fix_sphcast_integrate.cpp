@@ -442,10 +442,7 @@ void FixSPHCastIntegrate::reinit_density()
       // neighbours' force-time densities (those the pair style packed), its own of now
       const double shep = (mi * w0 + s[0]) / (mi * w0 / rho[i] + s[5]);
       const double target = std::max(shep, reinit_floor * rho0[type[i]]);
-      if (interior)
-        rho[i] += theta * (target - rho[i]);
-      else if (reinit_surface)
-        rho[i] += theta * (target - rho[i]);
+      if (interior || reinit_surface) rho[i] += theta * (target - rho[i]);
       continue;
     }
     if (!interior) {
@@ -755,5 +752,5 @@ void FixSPHCastIntegrate::unpack_reverse_comm(int n, int *list, double *buf)
 
 double FixSPHCastIntegrate::memory_usage()
 {
-  return 2.0 * atom->nmax * sizeof(double) + 5.0 * nmax_sum * sizeof(double);
+  return 2.0 * atom->nmax * sizeof(double) + 6.0 * nmax_sum * sizeof(double);
 }
