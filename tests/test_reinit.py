@@ -27,15 +27,21 @@ def wendland2d(r, h):
                                                   0.0)
 
 
-def kernel_sums(x, box):
-    """S_i = m W(0) + sum_j m W_ij and the centroid c_i = |sum_j W_ij x_ij| / (h sum_j W_ij)
-    on the periodic 2D block (minimum image)."""
-    m = RHO0 * DX * DX
+def block_pairs(x, box):
+    """The pairs within 2h on the periodic 2D block (minimum image): the pairs (i < j), their
+    separations x_j - x_i and their kernel values W_ij."""
     t = cKDTree(np.mod(x[:, :2], box), boxsize=box)
     pairs = t.query_pairs(2.0 * H, output_type="ndarray")
     d = x[pairs[:, 1], :2] - x[pairs[:, 0], :2]
     d -= box * np.round(d / box)
-    w = wendland2d(np.linalg.norm(d, axis=1), H)
+    return pairs, d, wendland2d(np.linalg.norm(d, axis=1), H)
+
+
+def kernel_sums(x, box):
+    """S_i = m W(0) + sum_j m W_ij and the centroid c_i = |sum_j W_ij x_ij| / (h sum_j W_ij)
+    on the periodic 2D block (minimum image)."""
+    m = RHO0 * DX * DX
+    pairs, d, w = block_pairs(x, box)
     n = len(x)
     S = np.full(n, m * wendland2d(0.0, H))
     ws = np.zeros(n)
@@ -129,11 +135,7 @@ def shepard_means(x, rho_self, rho, box):
     periodic 2D block: the Shepard mean of the densities around each particle, itself
     included."""
     m = RHO0 * DX * DX
-    t = cKDTree(np.mod(x[:, :2], box), boxsize=box)
-    pairs = t.query_pairs(2.0 * H, output_type="ndarray")
-    d = x[pairs[:, 1], :2] - x[pairs[:, 0], :2]
-    d -= box * np.round(d / box)
-    w = wendland2d(np.linalg.norm(d, axis=1), H)
+    pairs, _, w = block_pairs(x, box)
     w0 = wendland2d(0.0, H)
     num = np.full(len(x), m * w0)
     den = m * w0 / rho_self
