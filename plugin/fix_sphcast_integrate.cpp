@@ -418,7 +418,7 @@ void FixSPHCastIntegrate::reinit_density()
   if (!sp || sp->packed_step != update->ntimestep)
     error->all(FLERR, "Fix sphcast/integrate: reinit needs pair sphcast's forces of step {} "
                       "(is 'pair_modify compute no' set?)", update->ntimestep);
-  const double w0 = sp->reinit_sums(rsum, groupbit);
+  const double w0 = sp->reinit_sums(rsum, groupbit, reinit_shepard != 0);
   if (reinit_lat_pending) reinit_lattice_sums();
   if (force->newton_pair) comm->reverse_comm(this);
 

@@ -725,13 +725,19 @@ compact_support(const int *jlist, const int j0, const int j1, const PairSPHCast:
    compute() (valid_step() tells the fix): pass 1 of the force loop, then the sums.
 ------------------------------------------------------------------------- */
 
-double PairSPHCast::reinit_sums(double **ks, const int bit)
+double PairSPHCast::reinit_sums(double **ks, const int bit, const bool shepard)
+{
+  if (shepard) return reinit_sums_k<true>(ks, bit);
+  return reinit_sums_k<false>(ks, bit);
+}
+
+template <bool SHEP> double PairSPHCast::reinit_sums_k(double **ks, const int bit)
 {
   if (domain->dimension == 3)
-    return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<3>>(ks, bit)
-                                          : kernel_sums<CubicSpline<3>>(ks, bit);
-  return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<2>>(ks, bit)
-                                        : kernel_sums<CubicSpline<2>>(ks, bit);
+    return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<3>, SHEP>(ks, bit)
+                                          : kernel_sums<CubicSpline<3>, SHEP>(ks, bit);
+  return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<2>, SHEP>(ks, bit)
+                                        : kernel_sums<CubicSpline<2>, SHEP>(ks, bit);
 }
 
 double PairSPHCast::lattice_sum(const double a) const
@@ -759,7 +765,7 @@ template <class Kernel> double PairSPHCast::lattice_sum_k(const double a) const
   return s;
 }
 
-template <class Kernel> double PairSPHCast::kernel_sums(double **ks, const int bit)
+template <class Kernel, bool SHEP> double PairSPHCast::kernel_sums(double **ks, const int bit)
 {
   Kernel W;
   W.set_h(h_global);
@@ -790,7 +796,7 @@ template <class Kernel> double PairSPHCast::kernel_sums(double **ks, const int b
         if (ini) {
           double *s = ks[i];
           s[0] += part[j].m * w;
-          s[5] += part[j].m * part[j].irho * w;
+          if constexpr (SHEP) s[5] += part[j].m * part[j].irho * w;
           s[1] += w;
           s[2] += w * d0;
           s[3] += w * d1;
@@ -799,7 +805,7 @@ template <class Kernel> double PairSPHCast::kernel_sums(double **ks, const int b
         if (inj) {
           double *s = ks[j];
           s[0] += mi * w;
-          s[5] += mi * part[i].irho * w;
+          if constexpr (SHEP) s[5] += mi * part[i].irho * w;
           s[1] += w;
           s[2] -= w * d0;
           s[3] -= w * d1;

@@ -51,8 +51,9 @@ class PairSPHCast : public Pair {
 
   // the kernel sums of fix sphcast/integrate's reinit over this step's list, from the
   // positions packed by this step's compute() (packed_step), 6 per particle: sum m W,
-  // sum W, sum W (x_j - x_i) (3), sum (m / rho) W (the Shepard volume); returns W(0)
-  double reinit_sums(double **ks, int groupbit);
+  // sum W, sum W (x_j - x_i) (3) and, only if shepard (reinit/target shepard), sum (m / rho) W
+  // (the Shepard volume; left untouched otherwise); returns W(0)
+  double reinit_sums(double **ks, int groupbit, bool shepard);
   // sum of W(|n| a) over the simple cubic lattice n in Z^dim of spacing a (n = 0 included):
   // the kernel sum per unit mass of a lattice at rest, the reference of reinit/lattice
   double lattice_sum(double a) const;
@@ -96,7 +97,8 @@ class PairSPHCast : public Pair {
 
   void allocate();
   void precompute();
-  template <class Kernel> double kernel_sums(double **, int);
+  template <class Kernel, bool SHEP> double kernel_sums(double **, int);
+  template <bool SHEP> double reinit_sums_k(double **, int);
   template <class Kernel> double lattice_sum_k(double a) const;
   int nmax_gradc;
 

@@ -106,7 +106,7 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
          Setup("sphcast, Adami wall, reinit/surface, c0 x2", "dambreak/in.dambreak",
                {"wall": "adami", "reinit": 0.02, "rsurface": "yes", "c0fac": 20.0}),
          # session 11: reinit towards the Shepard mean density (a density filter) at 0.1 per
-        # step, with the wall's guard (the casting deck's default)
+         # step, with the wall's guard (the casting deck's default)
          Setup(SHEPARD, "dambreak/in.dambreak", {"wall": "adami", **_SHEPARD_VARS}),
          Setup("sphcast, stock sph/stationary wall", "dambreak/in.dambreak", {"wall": "stationary"}),
          Setup("stock sph/taitwater + sph/stationary", "dambreak/in.dambreak_stock",
