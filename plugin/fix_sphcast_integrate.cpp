@@ -52,12 +52,12 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
     adaptive(0), c_cfl(0.25), c_force(0.25),
     c_visc(0.125), dt_max(std::numeric_limits<double>::max()), dt_min(0.0), rho0(nullptr),
     c0(nullptr), mu(nullptr), h(0.0), shift_on(0), shift_A(0.0), shift_dx(0.0),
-    shift_surface(0.0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1), reinit_surface(0), reinit_shepard(0), reinit_lattice(1), reinit_lat(nullptr), reinit_lat_pending(0),
+    shift_surface(0.0), shift_dx_pending(0), pair(nullptr), reinit_on(0), reinit_theta(0.0), reinit_eps(0.15), reinit_floor(1.0), reinit_every(1), reinit_surface(0), reinit_shepard(0), reinit_lattice(1), reinit_lat(nullptr), reinit_lat_pending(0),
     nmax_sum(0), rsum(nullptr), vec_step(-1)
 {
   time_integrate = 1;
   vector_flag = 1;
-  size_vector = 3;
+  size_vector = 4;
   global_freq = 1;
   extvector = 0;
   comm_forward = 4;
@@ -188,7 +188,7 @@ int FixSPHCastIntegrate::setmask()
   int mask = 0;
   mask |= INITIAL_INTEGRATE;
   mask |= FINAL_INTEGRATE;
-  mask |= PRE_FORCE;    // only so that setup_pre_force() is called
+  mask |= PRE_FORCE;    // setup_pre_force(); pre_force() finds a pending shifting spacing
   if (adaptive) mask |= END_OF_STEP;
   return mask;
 }
@@ -212,8 +212,11 @@ void FixSPHCastIntegrate::init()
   h = *hp;
 
   if (shift_on) {
-    // particle spacing from the particle volume m / rho0, averaged over the group
-    shift_dx = sphcast::mean_spacing(atom, groupbit, rho0, domain->dimension, world, 0.5 * h);
+    // particle spacing from the particle volume m / rho0, averaged over the group; a group
+    // that is empty now (filled by an inlet) gets it at the first step with particles
+    shift_dx = 0.5 * h;
+    shift_dx_pending = 1;
+    find_shift_dx();
     shift_surface = domain->dimension == 3 ? 2.4 : 1.5;    // div r below this: free surface
   }
 
@@ -265,8 +268,25 @@ void FixSPHCastIntegrate::reinit_lattice_sums()
    before the setup forces: velocities given by the deck are the force-time velocities
 ------------------------------------------------------------------------- */
 
+void FixSPHCastIntegrate::find_shift_dx()
+{
+  const double a = sphcast::mean_spacing(atom, groupbit, rho0, domain->dimension, world, -1.0);
+  if (a > 0.0) {
+    shift_dx = a;
+    shift_dx_pending = 0;
+  }
+}
+
+// before the forces of every step: the shifting spacing of a group that was empty at init,
+// once it has particles (the pair style reads it in its compute)
+void FixSPHCastIntegrate::pre_force(int)
+{
+  if (shift_dx_pending) find_shift_dx();
+}
+
 void FixSPHCastIntegrate::setup_pre_force(int)
 {
+  if (shift_dx_pending) find_shift_dx();
   double **v = atom->v;
   double **vest = atom->vest;
   double *rho = atom->rho;
@@ -620,6 +640,7 @@ void FixSPHCastIntegrate::update_vector()
   vec[0] = update->dt;
   vec[1] = std::sqrt(glob[0]);
   vec[2] = glob[1];
+  vec[3] = shift_on ? shift_dx : 0.0;
 }
 
 double FixSPHCastIntegrate::compute_vector(int n)

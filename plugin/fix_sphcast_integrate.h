@@ -17,7 +17,7 @@ class FixSPHCastIntegrate : public Fix {
   int setmask() override;
   void init() override;
   void setup_pre_force(int) override;
-  void pre_force(int) override {}
+  void pre_force(int) override;
   void setup(int) override;
   void initial_integrate(int) override;
   void final_integrate() override;
@@ -60,6 +60,8 @@ class FixSPHCastIntegrate : public Fix {
   // particle shifting (opt-in)
   int shift_on;
   double shift_A, shift_dx, shift_surface;
+  int shift_dx_pending;    // the group was empty at init: find dx at the first step with particles
+  void find_shift_dx();
   class Pair *pair;
   void shift_positions();
 
@@ -78,7 +80,7 @@ class FixSPHCastIntegrate : public Fix {
   void reinit_density();
 
   bigint vec_step;
-  double vec[3];
+  double vec[4];
   void update_vector();
   double adaptive_dt();
 };

@@ -63,3 +63,52 @@ def test_shifting_keeps_the_free_surface_of_the_dam_break(dambreaks, record_prop
     assert shifted["mean_rel_err"] < plain["mean_rel_err"] + 0.01
     assert shifted["max_rel_err"] < plain["max_rel_err"] + 0.015
     assert abs(shifted["height_mean_rel_err"] - plain["height_mean_rel_err"]) < 0.03
+
+
+def _inlet_deck(prefill: bool):
+    """A small 3D box, water poured by fix sphcast/inlet into the group `metal`, shift 6.
+    With prefill, one particle of the group exists before the run (spacing known at init)."""
+    dx, h = 0.001, 0.0013
+    cmds = [
+        "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
+        "region box block -0.006 0.006 -0.006 0.006 -0.03 0.002", "create_box 1 box",
+        f"mass 1 {1000.0 * dx**3!r}",
+        "pair_style sphcast kernel wendland viscosity none",
+        f"pair_coeff 1 1 1000.0 10.0 0.0 {h!r}",
+        f"neighbor {0.3 * dx!r} bin", "neigh_modify every 1 delay 0 check yes",
+        f"timestep {0.25 * h / 10.0!r}",
+    ]
+    if prefill:
+        cmds += ["create_atoms 1 single 0 0 -0.025 units box", "set group all sph/rho 1000.0"]
+    cmds += ["group metal type 1"]
+    cmds += ["fix int metal sphcast/integrate shift 6",
+             f"fix in metal sphcast/inlet 1 dx {dx} shape rect 0 0 0 0 0 -1 0.004 0.004 velocity 0.5"]
+    return cmds, dx
+
+
+@pytest.mark.parametrize("prefill", [False, True], ids=["empty-at-init", "particles-at-init"])
+def test_shifting_spacing_of_a_group_filled_by_an_inlet(prefill):
+    """The anti-clumping weight's spacing (f_int[4]) is the group's particle spacing dx even
+    when the group is empty at init, as with an inlet-filled fluid: it is found at the first
+    step with particles. Before session 13 it stayed at the fallback h/2 = 0.65 dx for the
+    whole run (the jet of the stability suite)."""
+    from conftest import lmp
+
+    cmds, dx = _inlet_deck(prefill)
+    l = lmp()
+    for c in cmds:
+        l.command(c)
+    l.command("run 0")
+    at0 = l.extract_fix("int", 0, 1, 3)
+    if prefill:
+        assert at0 == pytest.approx(dx, rel=1e-12)
+    else:
+        assert l.get_natoms() == 0
+        assert at0 == pytest.approx(0.5 * 0.0013, rel=1e-12)    # nothing to shift yet
+    l.command("run 150")                                          # 2.4 layers
+    assert l.get_natoms() >= 2 * 16                                    # the inlet has poured
+    assert l.extract_fix("int", 0, 1, 3) == pytest.approx(dx, rel=1e-12)
+    # a new run re-finds it at init, from the particles now in the group
+    l.command("run 1")
+    assert l.extract_fix("int", 0, 1, 3) == pytest.approx(dx, rel=1e-12)
+    l.close()
