@@ -34,11 +34,13 @@
 #include "error.h"
 #include "force.h"
 #include "group.h"
+#include "input.h"
 #include "library.h"
 #include "modify.h"
 #include "pair.h"
 #include "update.h"
 #include "utils.h"
+#include "variable.h"
 
 #include <algorithm>
 #include <cmath>
@@ -56,7 +58,8 @@ static constexpr double MAX_PATCH_SITES = 1.0e7;    // lattice sites of one patc
 
 FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), itype(0), dx(0.0), shape(SHAPE_RECT), size1(0.0), size2(0.0),
-    flow_mode(0), vel(0.0), flow(0.0), until_volume(-1.0), until_time(-1.0), rho_in(-1.0),
+    flow_mode(0), vel(0.0), flow(0.0), ivar(-1), s_ref(0.0), t_ref(0.0), var_known(0),
+    until_volume(-1.0), until_time(-1.0), rho_in(-1.0),
     rho_given(0), t_layer(0.0), max_layers(-1), t0(0.0), layers_done(0), ninjected(0),
     mass_injected(0.0), warned_lost(0), held(0.0), nheld(0), warned_held(0), foot_r1(0.0),
     foot_r2(0.0), nbuffer(0), bufbit(0), layers_made(0), frozen(0)
@@ -121,6 +124,13 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
       nbuffer = sphcast::parse_int(error, cmd, key, val);
       if (nbuffer < 0 || nbuffer > 10)
         error->all(FLERR, "{}: buffer {} must be 0 to 10 layers", cmd, val);
+      iarg += 2;
+      continue;
+    }
+    if ((key == "velocity" || key == "flow") && utils::strmatch(val, "^v_")) {
+      if (!val[2]) error->all(FLERR, "{}: {} {} names no variable", cmd, key, val);
+      rate_var = val + 2;
+      (key == "velocity" ? have_vel : have_flow) = 1;
       iarg += 2;
       continue;
     }
@@ -213,17 +223,23 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
   }
   const double nlayer = 0.5 * patch.size();
   const double vlayer = nlayer * dx * dx * dx;
-  if (flow_mode) vel = flow / (nlayer * dx * dx);
-  else flow = vel * nlayer * dx * dx;
-  t_layer = vlayer / flow;
+  if (rate_var.empty()) {
+    if (flow_mode) vel = flow / (nlayer * dx * dx);
+    else flow = vel * nlayer * dx * dx;
+    t_layer = vlayer / flow;
+  } else {
+    vel = flow = 0.0;    // until the variable is evaluated (run setup)
+    t_layer = 0.0;
+  }
 
   if (until_volume > 0.0) max_layers = (bigint) std::floor(until_volume / vlayer + LAYER_TOL);
-  if (until_time > 0.0) {
+  if (until_time > 0.0 && rate_var.empty()) {
     const bigint m = (bigint) std::floor(until_time / t_layer + LAYER_TOL);
     max_layers = max_layers < 0 ? m : std::min(max_layers, m);
   }
 
   t0 = current_time();
+  t_ref = t0;
   if (nbuffer > 0) {
     if (igroup == 0)
       error->all(FLERR, "Fix sphcast/inlet: buffer {} needs a fix group other than all (the "
@@ -238,7 +254,7 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
   nevery = 1;
   restart_global = 1;
   vector_flag = 1;
-  size_vector = 5;
+  size_vector = 6;
   global_freq = 1;
   extvector = 0;
 }
@@ -278,6 +294,15 @@ void FixSPHCastInlet::init()
                  "pour a fluid type",
                  itype);
   }
+  if (!rate_var.empty()) {
+    ivar = input->variable->find(rate_var.c_str());
+    if (ivar < 0)
+      error->all(FLERR, "Fix sphcast/inlet: variable {} (v_{}) does not exist", rate_var,
+                 rate_var);
+    if (!input->variable->equalstyle(ivar))
+      error->all(FLERR, "Fix sphcast/inlet: variable {} (v_{}) is not equal-style", rate_var,
+                 rate_var);
+  }
   if (atom->rmass_flag)
     error->all(FLERR, "Fix sphcast/inlet needs per-type masses (atom_style sph), not rmass");
   if (!atom->mass_setflag || !atom->mass_setflag[itype])
@@ -312,7 +337,8 @@ double FixSPHCastInlet::current_time() const
 // number of layers due at time t and not yet injected
 bigint FixSPHCastInlet::layers_due(double t) const
 {
-  bigint k = (bigint) std::floor((t - t0) / t_layer + LAYER_TOL);
+  bigint k = rate_var.empty() ? (bigint) std::floor((t - t0) / t_layer + LAYER_TOL)
+                              : (bigint) std::floor(travel(t) / dx + LAYER_TOL);
   if (max_layers >= 0 && k > max_layers) k = max_layers;
   return k - layers_done;
 }
@@ -320,9 +346,38 @@ bigint FixSPHCastInlet::layers_due(double t) const
 // layers that should exist at time t (the buffer runs nbuffer layers ahead of the schedule)
 bigint FixSPHCastInlet::layers_to_make(double t) const
 {
-  bigint k = (bigint) std::floor((t - t0) / t_layer + nbuffer + LAYER_TOL);
+  bigint k = rate_var.empty() ? (bigint) std::floor((t - t0) / t_layer + nbuffer + LAYER_TOL)
+                              : (bigint) std::floor(travel(t) / dx + nbuffer + LAYER_TOL);
   if (max_layers >= 0 && k > max_layers) k = max_layers;
   return k;
+}
+
+// variable rate: the distance the inflow has travelled along n at time t, at the rate of
+// the last evaluation (until/time: none after t0 + T)
+double FixSPHCastInlet::travel(double t) const
+{
+  if (until_time > 0.0) t = std::min(t, t0 + until_time);
+  return s_ref + vel * std::max(0.0, t - t_ref);
+}
+
+// variable rate: bring the distance to now, then evaluate the rate for the next step (a
+// negative value holds the pour: rate 0)
+void FixSPHCastInlet::advance_rate()
+{
+  const double t = current_time();
+  s_ref = travel(t);
+  t_ref = std::max(t_ref, t);
+  modify->clearstep_compute();
+  const double value = input->variable->compute_equal(ivar);
+  modify->addstep_compute(update->ntimestep + 1);
+  if (!std::isfinite(value))
+    error->all(FLERR, "Fix sphcast/inlet: variable {} is {} at step {}", rate_var, value,
+               update->ntimestep);
+  const double area = 0.5 * patch.size() * dx * dx;
+  const double r = std::max(0.0, value);
+  vel = flow_mode ? r / area : r;
+  flow = vel * area;
+  var_known = 1;
 }
 
 // ask for a re-neighbouring on the next step when a layer will be due then
@@ -352,6 +407,15 @@ void FixSPHCastInlet::initial_integrate(int)
 
 /* ---------------------------------------------------------------------- */
 
+// variable rate: evaluated once the run's setup has built the lists (a compute in the
+// variable may need them); layers due at the setup itself use the last value (restart file)
+void FixSPHCastInlet::setup(int)
+{
+  if (rate_var.empty()) return;
+  advance_rate();
+  schedule_next();
+}
+
 void FixSPHCastInlet::setup_pre_exchange()
 {
   inject();    // layers due at the start of the run (a restart, a run after a run)
@@ -366,6 +430,7 @@ void FixSPHCastInlet::pre_exchange()
 
 void FixSPHCastInlet::end_of_step()
 {
+  if (!rate_var.empty()) advance_rate();
   schedule_next();
 }
 
@@ -417,12 +482,20 @@ void FixSPHCastInlet::inject()
   if (due > 0) {
     // metal in front of the patch (a full sprue): hold the pour and shift the schedule so
     // that the next layer is due now, at the patch; the volume stays count x dx^3
-    const double dmax = std::max(0.0, vel * (t - (t0 + (double) (layers_done + 1) * t_layer)));
+    const double ahead = rate_var.empty()
+        ? vel * (t - (t0 + (double) (layers_done + 1) * t_layer))
+        : travel(t) - (double) (layers_done + 1) * dx;    // past the oldest due layer's entry
+    const double dmax = std::max(0.0, ahead);
     if (blocked(dmax)) {
-      const double shift = t - (t0 + (double) (layers_done + 1) * t_layer);
-      if (shift > 0.0) {
-        t0 += shift;
-        held += shift;
+      if (rate_var.empty()) {
+        const double shift = t - (t0 + (double) (layers_done + 1) * t_layer);
+        if (shift > 0.0) {
+          t0 += shift;
+          held += shift;
+        }
+      } else if (ahead > 0.0) {
+        s_ref -= ahead;    // the oldest due layer is due now, at the patch
+        if (vel > 0.0) held += ahead / vel;
       }
       nheld++;
       frozen = 1;
@@ -502,7 +575,8 @@ bigint FixSPHCastInlet::create(bigint kfirst, bigint klast, double t, int asbuff
   std::vector<int> types(ntotal, itype);
   bigint m = 0;
   for (bigint k = kfirst; k <= klast; k++) {
-    double d = vel * (t - (t0 + (double) k * t_layer));    // travelled since t_k
+    double d = rate_var.empty() ? vel * (t - (t0 + (double) k * t_layer))    // since t_k
+                                : travel(t) - (double) k * dx;
     if (!asbuffer && d < 0.0) d = 0.0;                      // within the schedule tolerance
     for (int p = 0; p < np; p++, m++) {
       const double s1 = patch[2 * p], s2 = patch[2 * p + 1];
@@ -575,7 +649,8 @@ double FixSPHCastInlet::compute_vector(int n)
   if (n == 1) return (double) ninjected * dx * dx * dx;
   if (n == 2) return mass_injected;
   if (n == 3) return (double) layers_done;
-  return held;
+  if (n == 4) return held;
+  return flow;
 }
 
 /* ----------------------------------------------------------------------
@@ -584,13 +659,13 @@ double FixSPHCastInlet::compute_vector(int n)
 
 void FixSPHCastInlet::write_restart(FILE *fp)
 {
-  double list[9] = {t0, (double) layers_done, (double) ninjected, mass_injected,
-                    0.5 * patch.size(), held, (double) nheld, (double) layers_made,
-                    (double) frozen};
+  double list[12] = {t0, (double) layers_done, (double) ninjected, mass_injected,
+                     0.5 * patch.size(), held, (double) nheld, (double) layers_made,
+                     (double) frozen, s_ref, t_ref, vel};
   if (comm->me == 0) {
-    int size = 9 * sizeof(double);
+    int size = 12 * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), 9, fp);
+    fwrite(list, sizeof(double), 12, fp);
   }
 }
 
@@ -605,6 +680,13 @@ void FixSPHCastInlet::restart(char *buf)
   nheld = (bigint) list[6];
   layers_made = (bigint) list[7];
   frozen = (int) list[8];
+  if (!rate_var.empty()) {    // (a constant rate reads only the 9 values written before session 13)
+    s_ref = list[9];
+    t_ref = list[10];
+    vel = list[11];
+    flow = vel * 0.5 * patch.size() * dx * dx;
+    var_known = 1;
+  }
   if ((bigint) list[4] != (bigint) (patch.size() / 2) && comm->me == 0)
     error->warning(FLERR,
                    "Fix sphcast/inlet {}: the restart's patch had {} points, this one has {}; "

@@ -8,6 +8,7 @@
 
 #include "fix.h"
 
+#include <string>
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -24,6 +25,7 @@ class FixSPHCastInlet : public Fix {
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  void setup(int) override;
 
  protected:
   int itype;
@@ -34,6 +36,14 @@ class FixSPHCastInlet : public Fix {
   double size1, size2;
   int flow_mode;              // 1: flow Q given, 0: velocity V given
   double vel, flow;           // V along nrm and Q = V N dx^2 (both set either way)
+  // rate from an equal-style variable (v_NAME): re-evaluated at the end of every step; the
+  // schedule then runs on the distance travelled along n, not on time
+  std::string rate_var;
+  int ivar;
+  double s_ref, t_ref;        // distance travelled by the inflow up to time t_ref
+  int var_known;              // vel holds an evaluated value
+  double travel(double t) const;    // distance travelled at time t (variable rate)
+  void advance_rate();              // s_ref to now, then the rate evaluated anew
   double until_volume, until_time;    // < 0: no limit
   double rho_in;              // density of the new particles (< 0: rho0 of the type)
   int rho_given;

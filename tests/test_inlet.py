@@ -336,3 +336,120 @@ def test_buffer_error():
     # the buffer lives outside the fix group until it crosses the patch: group all cannot do
     expect_error(SETUP + [f"fix in all sphcast/inlet 1 dx {DX} {RECT} velocity 0.5 buffer 2"],
                  ["Fix sphcast/inlet", "buffer 2", "other than all"])
+
+
+# ---------------------------------------------------------------- rate from a variable
+def test_variable_rate_equal_to_a_constant_gives_the_same_pour():
+    """`flow v_q` with a variable that is constant pours what `flow Q` pours: the same
+    particles at the same places (to rounding: the variable schedule adds up the distance
+    step by step, the constant one multiplies by the time)."""
+    q, steps = 2.0e-5, 1000
+    a = inlet_run(DISC, f"flow {q}", steps)
+    b = lmp()
+    for c in SETUP + [f"variable q equal {q}", f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow v_q",
+                      f"run {steps}"]:
+        b.command(c)
+    assert a.get_natoms() == b.get_natoms() > 0
+    xa, va, _, veca = state(a)
+    xb, vb, _, vecb = state(b)
+    assert veca == vecb
+    assert np.allclose(xa[np.lexsort(xa.T)], xb[np.lexsort(xb.T)], rtol=0, atol=1e-12)
+    assert np.allclose(va, vb, rtol=1e-12, atol=0)
+    assert b.extract_fix("in", 0, 1, 5) == pytest.approx(q, rel=1e-12)    # f_in[6]: Q now
+    a.close()
+    b.close()
+
+
+@pytest.mark.parametrize("buffer", [0, 1])
+def test_variable_rate_ramp_injects_the_integral(buffer):
+    """A pour rate falling linearly, Q(t) = Q0 (1 - t/T) (`flow v_q` with `variable q equal
+    Q0*(1-time/T)`, a falling head): the injected volume is the integral Q0 (t - t^2/2T)
+    within one layer, plus the one step by which the rate lags (it is evaluated at the end
+    of each step for the next); the layers stay dx apart along n, and f_in[6] is the rate now.
+    With a buffer the same holds for the layers that crossed the patch. (A rising rate would
+    send faster layers into slower ones: a compression no fluid at rest survives.)"""
+    q0, tq, steps = 3.0e-5, 0.05, 1000
+    l = lmp()
+    for c in SETUP + [f"variable q equal {q0}*(1.0-time/{tq})",
+                      f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow v_q buffer {buffer}",
+                      f"run {steps}"]:
+        l.command(c)
+    t = l.get_thermo("time")
+    vol = l.extract_fix("in", 0, 1, 1)
+    vlayer = 52 * DX**3
+    exact = q0 * (t - t * t / (2 * tq))
+    lag = q0 / tq * t * DT          # |dQ/dt| t dt
+    assert exact - vlayer - lag <= vol <= exact + lag
+    assert vol > 10 * vlayer
+    assert l.extract_fix("in", 0, 1, 5) == pytest.approx(q0 * (1 - t / tq), rel=1e-9)
+    assert l.extract_fix("in", 0, 1, 0) == 52 * l.extract_fix("in", 0, 1, 3)
+    n = l.get_natoms()
+    assert n == 52 * (l.extract_fix("in", 0, 1, 3) + buffer)
+    l.close()
+
+
+def test_variable_rate_negative_holds_and_resumes():
+    """A rate variable below zero is taken as 0: nothing enters while it is; the pour goes on
+    when it turns positive again (a ladle tipped back and forth)."""
+    v0 = 0.4
+    l = lmp()
+    for c in SETUP + [f"variable v equal {v0}*(time<0.004)-1.0*(time>=0.004)*(time<0.008)+{v0}*(time>=0.008)",
+                      f"fix in metal sphcast/inlet 1 dx {DX} {DISC} velocity v_v"]:
+        l.command(c)
+    steps = lambda t: int(round(t / DT))
+    l.command(f"run {steps(0.004)}")
+    n1 = l.get_natoms()
+    assert n1 == 52 * int(np.floor(v0 * 0.004 / DX + 1e-9))    # 1 layer at 0.4 m/s in 4 ms
+    l.command(f"run {steps(0.004)}")
+    assert l.get_natoms() == n1
+    assert l.extract_fix("in", 0, 1, 5) == 0.0
+    l.command(f"run {steps(0.006)}")
+    assert l.get_natoms() > n1
+    l.close()
+
+
+def test_variable_rate_restart_continues(tmp_path):
+    """500 steps, write_restart, read_restart, 500 steps with `flow v_q` (a falling rate) gives
+    the pour of 1000 straight steps: the distance travelled and the last rate are in the file."""
+    def deck(l):
+        for c in [f"variable q equal 3.0e-5*(1.0-time/0.05)",
+                  f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow v_q"]:
+            l.command(c)
+
+    straight = lmp()
+    for c in SETUP:
+        straight.command(c)
+    deck(straight)
+    straight.command("run 1000")
+    rfile = tmp_path / "var.restart"
+    first = lmp()
+    for c in SETUP:
+        first.command(c)
+    deck(first)
+    first.command("run 500")
+    first.command(f"write_restart {rfile}")
+    first.close()
+    l = lmp()
+    for c in [f"read_restart {rfile}", "pair_style sphcast kernel wendland viscosity none",
+              f"pair_coeff 1 1 {RHO0} {C0} 0.0 {H!r}", f"neighbor {0.3 * DX!r} bin",
+              "neigh_modify every 1 delay 0 check yes", "fix int metal sphcast/integrate"]:
+        l.command(c)
+    deck(l)
+    l.command("run 500")
+    assert straight.get_natoms() > 5 * 52
+    assert l.get_natoms() == straight.get_natoms()
+    assert l.extract_fix("in", 0, 1, 3) == straight.extract_fix("in", 0, 1, 3)
+    xa, xb = state(l)[0], state(straight)[0]
+    sa, sb = np.lexsort(np.round(xa, 9).T), np.lexsort(np.round(xb, 9).T)
+    assert np.allclose(xa[sa], xb[sb], rtol=0, atol=1e-12)
+    l.close()
+    straight.close()
+
+
+@pytest.mark.parametrize("var,words", [
+    ("", ["Fix sphcast/inlet", "qq", "does not exist"]),
+    ("variable qq atom 1.0", ["Fix sphcast/inlet", "qq", "not equal-style"]),
+], ids=["missing", "atom-style"])
+def test_variable_rate_errors(var, words):
+    expect_error(SETUP + ([var] if var else []) +
+                 [f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow v_qq", "run 1"], words)

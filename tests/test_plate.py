@@ -175,3 +175,93 @@ def test_one_rank_fills_like_two(plate_run, tmp_path):
     m1 = np.interp(t, fill1[:, 0], fill1[:, 6])
     m2 = np.interp(t, fill2[:, 0], fill2[:, 6])
     assert np.abs(m1 - m2).max() <= 26 * RHO0 * DX**3, np.abs(m1 - m2).max()
+
+
+# ------------------------------------------------- the falling-head pour (-var pour head)
+HB = 0.078    # the deck's default head: the sprue top, 78 mm above the plate's bottom
+
+
+@pytest.fixture(scope="module")
+def head_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plate_head") / "plate_head"
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
+           "-o", str(out), "--np", "2", "--quiet", "-var", "dump", "0.02", "-var", "pour", "head"]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=2400)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out, json.loads((out / "summary.json").read_text()), fillmod.read_fill(out)
+
+
+def _window_mean(s, a, b):
+    mc = s["mound_curve"]
+    pf, m = np.array(mc["plate_fraction"]), np.array(mc["middle_minus_sides"])
+    k = (pf >= a) & (pf < b)
+    assert k.sum() >= 4, (a, b, k.sum())
+    return float(m[k].mean())
+
+
+def test_head_pour_rate_mass_and_fill_time(head_run):
+    """`-var pour head`: the inlet's rate is Q sqrt(1 - hm/Hb) (fix sphcast/inlet `flow
+    v_qhead`), hm the metal's mean level in the plate. Checked: the logged rate is that law of
+    the logged level's proxy (Q at the empty plate, falling to Q sqrt(1 - 0.04/Hb) = 0.70 Q
+    at the full one); the injected mass is rho0 times the integral of the logged rate within
+    1 % and rho0 V at the end; nothing leaks; the cavity is full (97 % of its lattice
+    sites) within 5 % of the falling-head fill time, sphcast.plate.head_fill_time (2.67 s,
+    against V/Q = 2.25 s for the constant pour)."""
+    out, s, fill = head_run
+    assert s["pour"] == "head" and s["head"] == HB
+    t, rate, minj = fill[:, 0], fill[:, 10], fill[:, 6]
+    v = plate.cavity_volume()
+    assert rate[0] == pytest.approx(Q, rel=1e-6)              # empty plate: Q
+    pouring = minj < RHO0 * v * 0.999
+    assert np.all(np.diff(rate[pouring]) <= 1e-3 * Q)        # never rises (to a particle)
+    assert rate[pouring][-1] == pytest.approx(Q * np.sqrt(1 - 0.04 / HB), rel=0.05)
+    vin = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
+    late = pouring & (t > 1.0)
+    assert np.all(np.abs(minj[late] / (RHO0 * vin[late]) - 1.0) < 0.01)
+    layer = 25 * RHO0 * DX**3
+    assert abs(minj[-1] - RHO0 * v) < layer * (1 + 1e-9)
+    assert s["max_outside"] <= 2 and fill[-1, 5] == 0
+    assert s["ideal_fill_time"] == pytest.approx(plate.head_fill_time(Q, HB), rel=1e-12)
+    oc = s["occupied_curve"]
+    tt, occ = np.array(oc["time"]), np.array(oc["occupied"])
+    full = np.flatnonzero(occ >= 0.97)
+    assert len(full), f"never 97 % occupied (final {occ[-1]:.3f})"
+    assert abs(tt[full[0]] / s["ideal_fill_time"] - 1.0) < 0.05, (tt[full[0]], s["ideal_fill_time"])
+
+
+def test_head_pour_surface_flattens_at_t4(head_run):
+    """The paper's t3 and t4 (model.md section 5) with the falling head: at t3 (45 % of the
+    plate) the surface is higher in the middle than at the sides, and at t4 (80 %) it is
+    flatter than at t3. The mound over the gate is about the gate jet's stagnation head v^2/2g
+    (docs/casting.md), and v falls with the rate: Q(80 %)^2 / Q(45 %)^2 = 0.77 by the law.
+    The surface sloshes (period about 17 % of the plate's fill), so besides the two instants
+    the means over a fifth of the fill are compared: 65-85 % below 25-45 % (measured at
+    dx = 2 mm, session 13: t3 +2.7, t4 +0.7 mm; means +2.0 and +1.0 mm. The constant pour in
+    the same session: t3 +2.0, t4 +1.7 mm, means +2.0 and +2.1 mm: no trend)."""
+    _, s, _ = head_run
+    t3, t4 = s["instants"][2], s["instants"][3]
+    assert t3["plate_fraction"] >= 0.4 and t4["plate_fraction"] >= 0.75
+    assert t3["middle_minus_sides"] > 0.5 * DX, t3
+    assert t4["middle_minus_sides"] < t3["middle_minus_sides"], (t3, t4)
+    early, late = _window_mean(s, 0.25, 0.45), _window_mean(s, 0.65, 0.85)
+    assert late < 0.8 * early, (early, late)
+
+
+@pytest.mark.parametrize("var,words", [(("pour", "gravity"), ["-var pour gravity", "constant or head"]),
+                                       (("Hb", "0.03"), ["-var Hb 0.03", "above the plate top"])])
+def test_pour_variables_are_checked(tmp_path, var, words):
+    """A pour the deck does not know, or a head below the plate's top, stops the deck at once
+    with an ERROR line naming the variable and its value (before the mould is made)."""
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
+           "-o", str(tmp_path / "bad"), "--quiet", "--no-pictures", "-var", var[0], var[1]]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    assert p.returncode != 0
+    text = p.stdout + p.stderr + "".join(f.read_text() for f in (tmp_path / "bad").glob("*.txt"))
+    log = tmp_path / "bad" / "log.lammps"
+    if log.exists():
+        text += log.read_text()
+    assert "ERROR" in text and all(w in text for w in words), text[-2000:]

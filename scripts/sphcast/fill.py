@@ -265,7 +265,8 @@ def _natoms(f: Path) -> int:
 
 def read_fill(out: Path) -> np.ndarray:
     """fill.txt as an array: time, fill, mass_in, vsurf_max, frac_fast, outside,
-    mass_injected, atoms, pour_held (and, from decks that write it, guarded)."""
+    mass_injected, atoms, pour_held (and, from decks that write them, guarded and
+    pour_rate)."""
     p = out / "fill.txt"
     if not p.exists():
         raise FillError(f"{p}: missing (did the run start?)")
@@ -421,9 +422,14 @@ def depth_outside(x: np.ndarray, dx: float, open_top: float = 2.0, **dims) -> np
 
 
 def analyse(out: Path, dx: float, q: float | None = None, volume: float | None = None,
-            frames=None) -> dict:
-    """Fill metrics and the surface profiles at the strip's instants (summary.json)."""
+            frames=None, hb: float | None = None) -> dict:
+    """Fill metrics and the surface profiles at the strip's instants (summary.json). With hb
+    (in.plate's ``-var pour head``, the basin's head in m) the ideal fill time is the
+    falling-head one (sphcast.plate.head_fill_time), not V/Q, and there is no rho0 Q t check
+    (the rate falls: the deck writes it in fill.txt's column pour_rate)."""
     from .plate import cavity_volume
+
+    from .plate import head_fill_time
 
     volume = volume or cavity_volume()
     fill = read_fill(out)
@@ -457,7 +463,9 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
         "dx": dx,
         "cavity_volume": volume,
         "flow_rate": q,
-        "ideal_fill_time": volume / q if q else None,
+        "pour": "head" if hb else "constant",
+        "head": hb,
+        "ideal_fill_time": (head_fill_time(q, hb) if hb else volume / q) if q else None,
         "fill_time_99": float(t[reached[0]]) if len(reached) else None,
         # the cavity's lattice sites with metal within 0.75 dx: the volume taken up
         "cavity_sites": int(len(sites)),
@@ -487,7 +495,7 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
                         "middle_minus_sides": [middle_minus_sides(
                             surface_profile(fr["x"], dx, lo, hi)[1]) for fr in frames]},
     }
-    if q:
+    if q and not hb:
         # mass against rho0 Q t while the inlet runs (t < V/Q)
         run = t < 0.95 * volume / q
         if run.any():
@@ -500,7 +508,7 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
 # ---------------------------------------------------------------------------- pictures
 
 
-def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
+def make_pictures(out: Path, dx: float, q: float | None = None, hb: float | None = None) -> dict:
     """fill_sequence.png, fill_curve.png, last_to_fill.png and summary.json in ``out``."""
     import matplotlib
 
@@ -511,7 +519,7 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
 
     volume = cavity_volume()
     frames = read_frames(out)
-    s = analyse(out, dx, q, volume, frames)
+    s = analyse(out, dx, q, volume, frames, hb=hb)
     times = frame_times(out, frames)
     lo, hi = plate_box()
     pf = np.array([plate_fraction(fr["x"], dx, lo, hi) for fr in frames])
@@ -549,9 +557,15 @@ def make_pictures(out: Path, dx: float, q: float | None = None) -> dict:
     fill = read_fill(out)
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.plot(fill[:, 0], fill[:, 1], label="fill fraction (compute sphcast/fill)")
-    if q:
+    if q and not hb:
         tt = np.linspace(0, fill[-1, 0], 50)
         ax.plot(tt, np.minimum(q * tt / volume, 1.0), "k--", lw=0.8, label="Q t / V")
+    elif q and fill.shape[1] > 10:
+        # the falling-head pour: the integral of the rate the deck logged
+        vin = np.concatenate([[0.0], np.cumsum(0.5 * (fill[1:, 10] + fill[:-1, 10])
+                                               * np.diff(fill[:, 0]))])
+        ax.plot(fill[:, 0], np.minimum(vin / volume, 1.0), "k--", lw=0.8,
+                label="integral of the pour rate / V")
     ax.plot(times, pf, ".", ms=3, label="plate fraction (dumps)")
     occ = s.get("occupied_curve")
     if occ:
@@ -653,6 +667,8 @@ def main(args) -> int:
                                 f"(it has: {', '.join(sorted(dvars))})")
         dx = float(variables.get("dx", dvars.get("dx", "nan")))
         q = float(variables.get("Q", dvars.get("Q", "nan")))
+        pour = variables.get("pour", dvars.get("pour", "constant"))
+        hb = float(variables.get("Hb", dvars.get("Hb", "nan"))) if pour == "head" else None
         if args.resume and not args.pictures_only:
             if "resume" not in dvars or "rfile" not in dvars:
                 raise FillError(f"--resume: the deck {deck.name} has no variables resume, rfile")
@@ -668,10 +684,11 @@ def main(args) -> int:
             if rc != 0:
                 raise FillError(f"LAMMPS stopped with status {rc}; see {out / 'log.lammps'}")
         if not args.no_pictures:
-            s = make_pictures(out, dx, q if math.isfinite(q) else None)
+            s = make_pictures(out, dx, q if math.isfinite(q) else None, hb=hb)
             ft = s.get("fill_time_99")
+            ideal = "V/Q" if hb is None else "falling head"
             print(f"sphcast fill: fill {100 * s['final_fill']:.1f}% at t = {s['final_time']:.3f} s"
-                  + (f"; 99% at {ft:.3f} s (V/Q = {s['ideal_fill_time']:.3f} s)" if ft else "")
+                  + (f"; 99% at {ft:.3f} s ({ideal} = {s['ideal_fill_time']:.3f} s)" if ft else "")
                   + f"; particles outside the mould (max): {s['max_outside']}", file=sys.stderr)
             print(f"sphcast fill: pictures in {out}: fill_sequence.png fill_curve.png "
                   "mound.png last_to_fill.png summary.json", file=sys.stderr)

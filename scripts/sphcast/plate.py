@@ -123,6 +123,27 @@ def cavity_volume(**dims: float) -> float:
     return parts_volume_mm3(**dims) * 1e-9
 
 
+def head_fill_time(q: float, hb: float, **dims: float) -> float:
+    """The fill time (s) of the deck's falling-head pour (in.plate ``-var pour head``): the
+    inlet's rate is q sqrt(1 - hm/hb), hm the metal's mean level in the plate above its
+    bottom (m). The running system below the plate (runner, ingate, the sprue's foot) fills at
+    q; then the level rises in the plate and in the sprue beside it, their sections together
+    A, from 0 to the plate's height Hp in 2 A hb / q (1 - sqrt(1 - Hp/hb)); then the sprue above
+    the plate fills at the last rate, q sqrt(1 - Hp/hb). (The level in the sprue stands above
+    the plate's by the gating's loss; the sum of the three is what that lead does not
+    change.)"""
+    d = dimensions(**dims)
+    hp = d["plate_height"] * 1e-3
+    if not hb > hp:
+        raise ValueError(f"head {hb} m must be above the plate's top ({hp} m)")
+    a = (d["plate_width"] * d["plate_thickness"] + d["sprue_width"] * d["sprue_depth"]) * 1e-6
+    plate_top = (d["runner_height"] + d["gate_height"] + d["plate_height"]) * 1e-3
+    v_top = d["sprue_width"] * d["sprue_depth"] * 1e-6 * (d["sprue_height"] * 1e-3 - plate_top)
+    v_low = cavity_volume(**dims) - a * hp - v_top
+    r = (1.0 - hp / hb) ** 0.5
+    return v_low / q + 2.0 * a * hb / q * (1.0 - r) + v_top / (q * r)
+
+
 def inlet_patch(**dims: float) -> dict:
     """The inlet, the sprue's top face, in metres.
 
