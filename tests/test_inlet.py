@@ -177,12 +177,12 @@ def test_restart_continues_schedule(tmp_path):
     straight.close()
 
 
-@pytest.mark.parametrize("shape", ["disc", "rect"])
-def test_two_ranks_same_particles(tmp_path, shape):
+@pytest.mark.parametrize("shape,mode", [("disc", "flow"), ("rect", "flow"), ("disc", "var")])
+def test_two_ranks_same_particles(tmp_path, shape, mode):
     out = {}
     for np_ in (1, 2):
         dump = tmp_path / f"inlet{np_}.dump"
-        p = run_lmp_cli(DECKS / "in.inlet", {"shape": shape, "mode": "flow", "steps": 1000,
+        p = run_lmp_cli(DECKS / "in.inlet", {"shape": shape, "mode": mode, "steps": 1000,
                                              "dump": "yes", "out": dump,
                                              "procs": "1 1 1" if np_ == 1 else "2 1 1"},
                         nprocs=np_, cwd=tmp_path)
@@ -197,7 +197,13 @@ def test_two_ranks_same_particles(tmp_path, shape):
     assert len(np.unique(d2["id"])) == len(d2["id"])
     a = np.column_stack([d1["x"], d1["y"], d1["z"]])
     b = np.column_stack([d2["x"], d2["y"], d2["z"]])
-    assert np.array_equal(a[np.lexsort(a.T)], b[np.lexsort(b.T)])
+    a, b = a[np.lexsort(np.round(a, 9).T)], b[np.lexsort(np.round(b, 9).T)]
+    if mode == "var":
+        # a falling rate lets the layers draw apart under tension: forces, summed in another
+        # order on 2 ranks, so the same particles to rounding rather than to the bit
+        assert np.allclose(a, b, rtol=0, atol=1e-12)
+    else:
+        assert np.array_equal(a, b)
 
 
 # ---------------------------------------------------------------- errors

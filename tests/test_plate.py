@@ -215,7 +215,9 @@ def test_head_pour_rate_mass_and_fill_time(head_run):
     v = plate.cavity_volume()
     assert rate[0] == pytest.approx(Q, rel=1e-6)              # empty plate: Q
     pouring = minj < RHO0 * v * 0.999
-    assert np.all(np.diff(rate[pouring]) <= 1e-3 * Q)        # never rises (to a particle)
+    # never rises, but for particles crossing the plate's bottom face at the gate (measured:
+    # at most 0.12 % of Q, 10 particles at dx = 2 mm)
+    assert np.all(np.diff(rate[pouring]) <= 5e-3 * Q)
     assert rate[pouring][-1] == pytest.approx(Q * np.sqrt(1 - 0.04 / HB), rel=0.05)
     vin = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
     late = pouring & (t > 1.0)
@@ -234,19 +236,35 @@ def test_head_pour_rate_mass_and_fill_time(head_run):
 def test_head_pour_surface_flattens_at_t4(head_run):
     """The paper's t3 and t4 (model.md section 5) with the falling head: at t3 (45 % of the
     plate) the surface is higher in the middle than at the sides, and at t4 (80 %) it is
-    flatter than at t3. The mound over the gate is about the gate jet's stagnation head v^2/2g
-    (docs/casting.md), and v falls with the rate: Q(80 %)^2 / Q(45 %)^2 = 0.77 by the law.
-    The surface sloshes (period about 17 % of the plate's fill), so besides the two instants
-    the means over a fifth of the fill are compared: 65-85 % below 25-45 % (measured at
-    dx = 2 mm, session 13: t3 +2.7, t4 +0.7 mm; means +2.0 and +1.0 mm. The constant pour in
-    the same session: t3 +2.0, t4 +1.7 mm, means +2.0 and +2.1 mm: no trend)."""
+    flatter than at t3. The mound over the gate is about the gate jet's stagnation head
+    v^2/2g (docs/casting.md), and v falls with the rate: Q(80 %)^2 / Q(45 %)^2 = 0.77 by the
+    law. Measured at dx = 2 mm in session 13 (this test's run, dumps every 0.02 s): t3 +2.6,
+    t4 +0.8 mm; the constant pour (plate_run): +2.1, +2.3 mm. The surface sloshes (a period
+    of about 17 % of the plate's fill), so the two instants alone are a weak test: a constant
+    pour with dumps every 0.05 s had its t4 below its t3 (+2.0, +1.7 mm), and at dx = 1 mm
+    the constant pour's t4 was above its t3 in all four runs. The next test checks the
+    mechanism."""
     _, s, _ = head_run
     t3, t4 = s["instants"][2], s["instants"][3]
     assert t3["plate_fraction"] >= 0.4 and t4["plate_fraction"] >= 0.75
     assert t3["middle_minus_sides"] > 0.5 * DX, t3
     assert t4["middle_minus_sides"] < t3["middle_minus_sides"], (t3, t4)
-    early, late = _window_mean(s, 0.25, 0.45), _window_mean(s, 0.65, 0.85)
-    assert late < 0.8 * early, (early, late)
+
+
+def test_head_pour_lowers_the_late_mound_as_v_squared(plate_run, head_run):
+    """Why t4 flattens with the falling head and not with the constant pour: the mound is
+    the stagnation head of the gate jet, v^2/2g, and the falling head lowers v^2 by
+    Q(hm)^2/Q^2 = 1 - hm/Hb. Over 65-85 % of the plate (hm about 30 mm) that is 0.62: the
+    mean mound of the falling-head run is below 0.8 of the constant run's (the two fixtures
+    of this module; measured in session 13: 0.49 here (1.10 against 2.26 mm), 0.47 with
+    dumps every 0.05 s, 0.63 at dx = 1 mm, where the
+    means of every fifth of the fill follow the constant run's times 1 - hm/Hb within
+    0.2 mm, docs/casting.md)."""
+    _, sc, _, _ = plate_run
+    _, sh, _ = head_run
+    const, head = _window_mean(sc, 0.65, 0.85), _window_mean(sh, 0.65, 0.85)
+    assert const > 0.5 * DX, const
+    assert head < 0.8 * const, (head, const)
 
 
 @pytest.mark.parametrize("var,words", [(("pour", "gravity"), ["-var pour gravity", "constant or head"]),
