@@ -650,6 +650,9 @@ double FixSPHCastInlet::compute_vector(int n)
   if (n == 2) return mass_injected;
   if (n == 3) return (double) layers_done;
   if (n == 4) return held;
+  // the rate now: 0 once until/volume or until/time has ended the pour
+  if (max_layers >= 0 && layers_done >= max_layers) return 0.0;
+  if (until_time > 0.0 && current_time() >= t0 + until_time) return 0.0;
   return flow;
 }
 

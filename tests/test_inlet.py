@@ -123,10 +123,15 @@ def test_until_volume_and_until_time():
     vlayer = 24 * DX**3
     l = inlet_run(RECT, "velocity 0.4", 1000, f"until/volume {3.5 * vlayer!r}")
     assert l.extract_fix("in", 0, 1, 3) == 3 and l.get_natoms() == 72
+    assert l.extract_fix("in", 0, 1, 5) == 0.0              # f_in[6]: the pour is over
     l.close()
     t_layer = DX / 0.4
     l = inlet_run(RECT, "velocity 0.4", 1000, f"until/time {4.5 * t_layer!r}")
     assert l.extract_fix("in", 0, 1, 3) == 4 and l.get_natoms() == 96
+    assert l.extract_fix("in", 0, 1, 5) == 0.0
+    l.close()
+    l = inlet_run(RECT, "velocity 0.4", 10, f"until/time {4.5 * t_layer!r}")
+    assert l.extract_fix("in", 0, 1, 5) == pytest.approx(0.4 * 24 * DX**2, rel=1e-12)
     l.close()
 
 

@@ -214,15 +214,23 @@ def test_head_pour_rate_mass_and_fill_time(head_run):
     t, rate, minj = fill[:, 0], fill[:, 10], fill[:, 6]
     v = plate.cavity_volume()
     assert rate[0] == pytest.approx(Q, rel=1e-6)              # empty plate: Q
-    pouring = minj < RHO0 * v * 0.999
+    pouring = minj < minj[-1]                                  # until the last layer
+    assert rate[-1] == 0.0                                     # the pour is over
     # never rises, but for particles crossing the plate's bottom face at the gate (measured:
     # at most 0.12 % of Q, 10 particles at dx = 2 mm)
     assert np.all(np.diff(rate[pouring]) <= 5e-3 * Q)
     assert rate[pouring][-1] == pytest.approx(Q * np.sqrt(1 - 0.04 / HB), rel=0.05)
+    # the injected mass against rho0 times the integral of the logged rate (trapezoids over
+    # the thermo rows): within one layer (25 particles, a layer enters when the distance
+    # travelled reaches dx) plus 0.5 % for the quadrature, and within 1 % once 100 layers
+    # are in (as for the constant pour)
     vin = np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
-    late = pouring & (t > 1.0)
-    assert np.all(np.abs(minj[late] / (RHO0 * vin[late]) - 1.0) < 0.01)
     layer = 25 * RHO0 * DX**3
+    dm = np.abs(minj[pouring] - RHO0 * vin[pouring])
+    assert np.all(dm <= layer + 0.005 * minj[pouring]), dm.max() / layer
+    late = pouring & (minj > 100 * layer)
+    assert late.sum() > 20
+    assert np.all(np.abs(minj[late] / (RHO0 * vin[late]) - 1.0) < 0.01)
     assert abs(minj[-1] - RHO0 * v) < layer * (1 + 1e-9)
     assert s["max_outside"] <= 2 and fill[-1, 5] == 0
     assert s["ideal_fill_time"] == pytest.approx(plate.head_fill_time(Q, HB), rel=1e-12)
