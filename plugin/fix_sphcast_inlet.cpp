@@ -58,7 +58,7 @@ static constexpr double MAX_PATCH_SITES = 1.0e7;    // lattice sites of one patc
 
 FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), itype(0), dx(0.0), shape(SHAPE_RECT), size1(0.0), size2(0.0),
-    flow_mode(0), vel(0.0), flow(0.0), ivar(-1), s_ref(0.0), t_ref(0.0), var_known(0),
+    flow_mode(0), vel(0.0), flow(0.0), ivar(-1), s_ref(0.0), t_ref(0.0),
     until_volume(-1.0), until_time(-1.0), rho_in(-1.0),
     rho_given(0), t_layer(0.0), max_layers(-1), t0(0.0), layers_done(0), ninjected(0),
     mass_injected(0.0), warned_lost(0), held(0.0), nheld(0), warned_held(0), foot_r1(0.0),
@@ -374,10 +374,11 @@ void FixSPHCastInlet::advance_rate()
     error->all(FLERR, "Fix sphcast/inlet: variable {} is {} at step {}", rate_var, value,
                update->ntimestep);
   const double area = 0.5 * patch.size() * dx * dx;
-  const double r = std::max(0.0, value);
+  // after until/time nothing travels: the buffer's layers stand at the patch (as in a hold)
+  const bool over = until_time > 0.0 && t >= t0 + until_time;
+  const double r = over ? 0.0 : std::max(0.0, value);
   vel = flow_mode ? r / area : r;
   flow = vel * area;
-  var_known = 1;
 }
 
 // ask for a re-neighbouring on the next step when a layer will be due then
@@ -688,7 +689,6 @@ void FixSPHCastInlet::restart(char *buf)
     t_ref = list[10];
     vel = list[11];
     flow = vel * 0.5 * patch.size() * dx * dx;
-    var_known = 1;
   }
   if ((bigint) list[4] != (bigint) (patch.size() / 2) && comm->me == 0)
     error->warning(FLERR,

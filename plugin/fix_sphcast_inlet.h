@@ -41,7 +41,6 @@ class FixSPHCastInlet : public Fix {
   std::string rate_var;
   int ivar;
   double s_ref, t_ref;        // distance travelled by the inflow up to time t_ref
-  int var_known;              // vel holds an evaluated value
   double travel(double t) const;    // distance travelled at time t (variable rate)
   void advance_rate();              // s_ref to now, then the rate evaluated anew
   double until_volume, until_time;    // < 0: no limit

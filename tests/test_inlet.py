@@ -464,3 +464,29 @@ def test_variable_rate_restart_continues(tmp_path):
 def test_variable_rate_errors(var, words):
     expect_error(SETUP + ([var] if var else []) +
                  [f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow v_qq", "run 1"], words)
+
+
+def test_variable_rate_until_time_with_buffer_stops():
+    """`flow v_q until/time T buffer 2`: after T nothing more enters, and the buffer's layers
+    (not integrated, moved by the fix) stand still upstream of the patch instead of moving on
+    at the last rate through the fluid; f_in[6] reads 0."""
+    t_end = 0.005
+    l = lmp()
+    for c in SETUP[:5] + ["region box block -0.006 0.006 -0.006 0.006 -0.04 0.004",
+                          "create_box 1 box"] + SETUP[7:] + [
+            "variable q equal 2.0e-5",
+            f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow v_q until/time {t_end} buffer 2",
+            f"run {int(round(t_end / DT)) + 20}"]:
+        l.command(c)
+    n_in = l.extract_fix("in", 0, 1, 0)
+    assert n_in > 0 and l.extract_fix("in", 0, 1, 5) == 0.0
+    l.command("variable nb equal count(in_buffer)")
+    l.command("compute zb in_buffer reduce min z")
+    l.command("run 0")
+    nb = l.extract_variable("nb", None, 0)
+    zb = l.extract_compute("zb", 0, 0)
+    l.command("run 300")
+    assert l.extract_fix("in", 0, 1, 0) == n_in
+    assert l.extract_variable("nb", None, 0) == nb == 2 * 52
+    assert l.extract_compute("zb", 0, 0) == zb >= 0.0       # still upstream (+z) of the patch
+    l.close()
