@@ -9,7 +9,10 @@
    due at t_k = t0 + k T and enters at the patch plane; a layer created later, at step time
    t > t_k, is placed at C + n V (t - t_k), where it would have been had it entered at t_k.
    So the layers are exactly dx apart along n and the injected volume is N dx^3 floor(Q t/
-   (N dx^3)): Q t within one layer, the mass exactly count * m.
+   (N dx^3)): Q t within one layer, the mass exactly count * m. The schedule is kept as the
+   distance travelled, S(t) = V (t - t0) (layer k due at S = k dx, placed S - k dx downstream),
+   so that a rate from an equal-style variable (v_NAME, re-evaluated every step) runs on the
+   same code: S then grows by V dt with each step's V.
 
    With `buffer N` the next N layers exist ahead of schedule upstream of the patch (group
    ID_buffer, moved at V, not integrated) and join the fix group as they cross the patch
@@ -45,6 +48,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -58,9 +62,9 @@ static constexpr double MAX_PATCH_SITES = 1.0e7;    // lattice sites of one patc
 
 FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), itype(0), dx(0.0), shape(SHAPE_RECT), size1(0.0), size2(0.0),
-    flow_mode(0), vel(0.0), flow(0.0), ivar(-1), s_ref(0.0), t_ref(0.0),
+    flow_mode(0), vel(0.0), flow(0.0), ivar(-1), s_ref(0.0), t_ref(0.0), t_end(0.0),
     until_volume(-1.0), until_time(-1.0), rho_in(-1.0),
-    rho_given(0), t_layer(0.0), max_layers(-1), t0(0.0), layers_done(0), ninjected(0),
+    rho_given(0), max_layers(-1), t0(0.0), layers_done(0), ninjected(0),
     mass_injected(0.0), warned_lost(0), held(0.0), nheld(0), warned_held(0), foot_r1(0.0),
     foot_r2(0.0), nbuffer(0), bufbit(0), layers_made(0), frozen(0)
 {
@@ -226,20 +230,22 @@ FixSPHCastInlet::FixSPHCastInlet(LAMMPS *lmp, int narg, char **arg) :
   if (rate_var.empty()) {
     if (flow_mode) vel = flow / (nlayer * dx * dx);
     else flow = vel * nlayer * dx * dx;
-    t_layer = vlayer / flow;
   } else {
     vel = flow = 0.0;    // until the variable is evaluated (run setup)
-    t_layer = 0.0;
   }
 
   if (until_volume > 0.0) max_layers = (bigint) std::floor(until_volume / vlayer + LAYER_TOL);
-  if (until_time > 0.0 && rate_var.empty()) {
-    const bigint m = (bigint) std::floor(until_time / t_layer + LAYER_TOL);
-    max_layers = max_layers < 0 ? m : std::min(max_layers, m);
-  }
-
   t0 = current_time();
   t_ref = t0;
+  t_end = std::numeric_limits<double>::infinity();
+  if (until_time > 0.0) {
+    if (rate_var.empty()) {    // the layers due within T: a count
+      const bigint m = (bigint) std::floor(until_time * flow / vlayer + LAYER_TOL);
+      max_layers = max_layers < 0 ? m : std::min(max_layers, m);
+    } else {                   // a variable rate: no travel after t0 + T
+      t_end = t0 + until_time;
+    }
+  }
   if (nbuffer > 0) {
     if (igroup == 0)
       error->all(FLERR, "Fix sphcast/inlet: buffer {} needs a fix group other than all (the "
@@ -337,8 +343,7 @@ double FixSPHCastInlet::current_time() const
 // number of layers due at time t and not yet injected
 bigint FixSPHCastInlet::layers_due(double t) const
 {
-  bigint k = rate_var.empty() ? (bigint) std::floor((t - t0) / t_layer + LAYER_TOL)
-                              : (bigint) std::floor(travel(t) / dx + LAYER_TOL);
+  bigint k = (bigint) std::floor(travel(t) / dx + LAYER_TOL);
   if (max_layers >= 0 && k > max_layers) k = max_layers;
   return k - layers_done;
 }
@@ -346,18 +351,16 @@ bigint FixSPHCastInlet::layers_due(double t) const
 // layers that should exist at time t (the buffer runs nbuffer layers ahead of the schedule)
 bigint FixSPHCastInlet::layers_to_make(double t) const
 {
-  bigint k = rate_var.empty() ? (bigint) std::floor((t - t0) / t_layer + nbuffer + LAYER_TOL)
-                              : (bigint) std::floor(travel(t) / dx + nbuffer + LAYER_TOL);
+  bigint k = (bigint) std::floor(travel(t) / dx + nbuffer + LAYER_TOL);
   if (max_layers >= 0 && k > max_layers) k = max_layers;
   return k;
 }
 
-// variable rate: the distance the inflow has travelled along n at time t, at the rate of
-// the last evaluation (until/time: none after t0 + T)
+// the distance the inflow has travelled along n at time t: at the constant rate, or at the
+// variable's last value since it was evaluated (with until/time, none after t0 + T)
 double FixSPHCastInlet::travel(double t) const
 {
-  if (until_time > 0.0) t = std::min(t, t0 + until_time);
-  return s_ref + vel * std::max(0.0, t - t_ref);
+  return s_ref + vel * std::max(0.0, std::min(t, t_end) - t_ref);
 }
 
 // variable rate: bring the distance to now, then evaluate the rate for the next step (a
@@ -375,7 +378,7 @@ void FixSPHCastInlet::advance_rate()
                update->ntimestep);
   const double area = 0.5 * patch.size() * dx * dx;
   // after until/time nothing travels: the buffer's layers stand at the patch (as in a hold)
-  const bool over = until_time > 0.0 && t >= t0 + until_time;
+  const bool over = t >= t_end;
   const double r = over ? 0.0 : std::max(0.0, value);
   vel = flow_mode ? r / area : r;
   flow = vel * area;
@@ -483,18 +486,11 @@ void FixSPHCastInlet::inject()
   if (due > 0) {
     // metal in front of the patch (a full sprue): hold the pour and shift the schedule so
     // that the next layer is due now, at the patch; the volume stays count x dx^3
-    const double ahead = rate_var.empty()
-        ? vel * (t - (t0 + (double) (layers_done + 1) * t_layer))
-        : travel(t) - (double) (layers_done + 1) * dx;    // past the oldest due layer's entry
+    // past the oldest due layer's entry
+    const double ahead = travel(t) - (double) (layers_done + 1) * dx;
     const double dmax = std::max(0.0, ahead);
     if (blocked(dmax)) {
-      if (rate_var.empty()) {
-        const double shift = t - (t0 + (double) (layers_done + 1) * t_layer);
-        if (shift > 0.0) {
-          t0 += shift;
-          held += shift;
-        }
-      } else if (ahead > 0.0) {
+      if (ahead > 0.0) {
         s_ref -= ahead;    // the oldest due layer is due now, at the patch
         if (vel > 0.0) held += ahead / vel;
       }
@@ -576,8 +572,7 @@ bigint FixSPHCastInlet::create(bigint kfirst, bigint klast, double t, int asbuff
   std::vector<int> types(ntotal, itype);
   bigint m = 0;
   for (bigint k = kfirst; k <= klast; k++) {
-    double d = rate_var.empty() ? vel * (t - (t0 + (double) k * t_layer))    // since t_k
-                                : travel(t) - (double) k * dx;
+    double d = travel(t) - (double) k * dx;    // travelled since layer k's entry
     if (!asbuffer && d < 0.0) d = 0.0;                      // within the schedule tolerance
     for (int p = 0; p < np; p++, m++) {
       const double s1 = patch[2 * p], s2 = patch[2 * p + 1];
@@ -653,7 +648,7 @@ double FixSPHCastInlet::compute_vector(int n)
   if (n == 4) return held;
   // the rate now: 0 once until/volume or until/time has ended the pour
   if (max_layers >= 0 && layers_done >= max_layers) return 0.0;
-  if (until_time > 0.0 && current_time() >= t0 + until_time) return 0.0;
+  if (current_time() >= t_end) return 0.0;
   return flow;
 }
 
@@ -663,7 +658,10 @@ double FixSPHCastInlet::compute_vector(int n)
 
 void FixSPHCastInlet::write_restart(FILE *fp)
 {
-  double list[12] = {t0, (double) layers_done, (double) ninjected, mass_injected,
+  // a constant rate's schedule is its origin, shifted by the holds (the 9 values of the
+  // files before session 13 mean the same); a variable rate's needs the travel state too
+  const double origin = rate_var.empty() ? t_ref - s_ref / vel : t0;
+  double list[12] = {origin, (double) layers_done, (double) ninjected, mass_injected,
                      0.5 * patch.size(), held, (double) nheld, (double) layers_made,
                      (double) frozen, s_ref, t_ref, vel};
   if (comm->me == 0) {
@@ -684,11 +682,15 @@ void FixSPHCastInlet::restart(char *buf)
   nheld = (bigint) list[6];
   layers_made = (bigint) list[7];
   frozen = (int) list[8];
-  if (!rate_var.empty()) {    // (a constant rate reads only the 9 values written before session 13)
+  if (rate_var.empty()) {    // a constant rate reads only the 9 values written before session 13
+    s_ref = 0.0;
+    t_ref = t0;
+  } else {
     s_ref = list[9];
     t_ref = list[10];
     vel = list[11];
     flow = vel * 0.5 * patch.size() * dx * dx;
+    if (until_time > 0.0) t_end = t0 + until_time;
   }
   if ((bigint) list[4] != (bigint) (patch.size() / 2) && comm->me == 0)
     error->warning(FLERR,

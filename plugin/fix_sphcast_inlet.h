@@ -36,19 +36,20 @@ class FixSPHCastInlet : public Fix {
   double size1, size2;
   int flow_mode;              // 1: flow Q given, 0: velocity V given
   double vel, flow;           // V along nrm and Q = V N dx^2 (both set either way)
-  // rate from an equal-style variable (v_NAME): re-evaluated at the end of every step; the
-  // schedule then runs on the distance travelled along n, not on time
+  // rate from an equal-style variable (v_NAME): re-evaluated at the end of every step
   std::string rate_var;
   int ivar;
-  double s_ref, t_ref;        // distance travelled by the inflow up to time t_ref
-  double travel(double t) const;    // distance travelled at time t (variable rate)
-  void advance_rate();              // s_ref to now, then the rate evaluated anew
+  // the schedule runs on the distance travelled along n: s_ref up to time t_ref, then at vel
+  // (a hold takes s_ref back); layer k is due when it reaches k dx
+  double s_ref, t_ref;
+  double t_end;                     // variable rate with until/time: no travel after it
+  double travel(double t) const;    // distance travelled at time t
+  void advance_rate();              // variable rate: s_ref to now, the rate evaluated anew
   double until_volume, until_time;    // < 0: no limit
   double rho_in;              // density of the new particles (< 0: rho0 of the type)
   int rho_given;
 
   std::vector<double> patch;    // in-plane offsets (s1, s2) of the layer's lattice points
-  double t_layer;               // time per layer N dx^3 / Q
   bigint max_layers;            // layers allowed by until/volume and until/time (-1: none)
 
   // schedule and counters (restart)

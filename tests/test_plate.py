@@ -26,15 +26,23 @@ Q = 1.6e-5
 RHO0 = 2371.0
 
 
-@pytest.fixture(scope="module")
-def plate_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("plate") / "plate_out"
+def sphcast_fill(out, *args, timeout=2400, check=True):
+    """`sphcast fill inputs/casting/plate -o OUT --quiet ARGS...` in a subprocess (the venv's
+    bin on PATH, for mpirun and lmp); the completed process."""
     env = dict(os.environ)
     env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
     cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
-           "-o", str(out), "--np", "2", "--quiet", "-var", "dump", "0.02"]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=2400)
-    assert p.returncode == 0, p.stderr[-3000:]
+           "-o", str(out), "--quiet", *args]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=timeout)
+    if check:
+        assert p.returncode == 0, p.stderr[-3000:]
+    return p
+
+
+@pytest.fixture(scope="module")
+def plate_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plate") / "plate_out"
+    p = sphcast_fill(out, "--np", "2", "-var", "dump", "0.02")
     return out, json.loads((out / "summary.json").read_text()), fillmod.read_fill(out), p.stderr
 
 
@@ -156,13 +164,8 @@ def test_one_rank_fills_like_two(plate_run, tmp_path):
     0.0067; this test in session 10: 0.0054 at t = 0.45 s, the fill at 0.53 by 1.2 s)."""
     out2, _, fill2, _ = plate_run
     out1 = tmp_path / "plate_1rank"
-    env = dict(os.environ)
-    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
-    cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
-           "-o", str(out1), "--np", "1", "--quiet", "--no-pictures", "-var", "tend", "1.2",
-           "-var", "dump", "0.2"]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=1800)
-    assert p.returncode == 0, p.stderr[-3000:]
+    sphcast_fill(out1, "--np", "1", "--no-pictures", "-var", "tend", "1.2", "-var", "dump", "0.2",
+                 timeout=1800)
     fill1 = fillmod.read_fill(out1)
     assert fill1[-1, 0] >= 1.19, fill1[-1]
     t = fill1[(fill1[:, 0] > 0.0) & (fill1[:, 0] <= 1.2), 0]
@@ -184,12 +187,7 @@ HB = 0.078    # the deck's default head: the sprue top, 78 mm above the plate's 
 @pytest.fixture(scope="module")
 def head_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("plate_head") / "plate_head"
-    env = dict(os.environ)
-    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
-    cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
-           "-o", str(out), "--np", "2", "--quiet", "-var", "dump", "0.02", "-var", "pour", "head"]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=2400)
-    assert p.returncode == 0, p.stderr[-3000:]
+    sphcast_fill(out, "--np", "2", "-var", "dump", "0.02", "-var", "pour", "head")
     return out, json.loads((out / "summary.json").read_text()), fillmod.read_fill(out)
 
 
@@ -203,9 +201,9 @@ def _window_mean(s, a, b):
 
 def test_head_pour_rate_mass_and_fill_time(head_run):
     """`-var pour head`: the inlet's rate is Q sqrt(1 - hm/Hb) (fix sphcast/inlet `flow
-    v_qhead`), hm the metal's mean level in the plate. Checked: the logged rate is that law of
-    the logged level's proxy (Q at the empty plate, falling to Q sqrt(1 - 0.04/Hb) = 0.70 Q
-    at the full one); the injected mass is rho0 times the integral of the logged rate within
+    v_qhead`), hm the metal's mean level in the plate. Checked: the logged rate is Q at the
+    empty plate, never rises, and is Q sqrt(1 - 0.04/Hb) = 0.70 Q when the plate is full;
+    the deck's tend is the Python fill time + 0.1 s (the two formulas agree); the injected mass is rho0 times the integral of the logged rate within
     1 % and rho0 V at the end; nothing leaks; the cavity is full (97 % of its lattice
     sites) within 5 % of the falling-head fill time, sphcast.plate.head_fill_time (2.67 s,
     against V/Q = 2.25 s for the constant pour)."""
@@ -234,6 +232,9 @@ def test_head_pour_rate_mass_and_fill_time(head_run):
     assert abs(minj[-1] - RHO0 * v) < layer * (1 + 1e-9)
     assert s["max_outside"] <= 2 and fill[-1, 5] == 0
     assert s["ideal_fill_time"] == pytest.approx(plate.head_fill_time(Q, HB), rel=1e-12)
+    tend = next(float(l.split()[-1]) for l in (out / "log.lammps").read_text().splitlines()
+                if l.startswith("sphcast fill: tend "))
+    assert tend == pytest.approx(plate.head_fill_time(Q, HB) + 0.1, rel=1e-9)
     oc = s["occupied_curve"]
     tt, occ = np.array(oc["time"]), np.array(oc["occupied"])
     full = np.flatnonzero(occ >= 0.97)
@@ -280,11 +281,8 @@ def test_head_pour_lowers_the_late_mound_as_v_squared(plate_run, head_run):
 def test_pour_variables_are_checked(tmp_path, var, words):
     """A pour the deck does not know, or a head below the plate's top, stops the deck at once
     with an ERROR line naming the variable and its value (before the mould is made)."""
-    env = dict(os.environ)
-    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
-    cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
-           "-o", str(tmp_path / "bad"), "--quiet", "--no-pictures", "-var", var[0], var[1]]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
+    p = sphcast_fill(tmp_path / "bad", "--no-pictures", "-var", var[0], var[1], timeout=300,
+                     check=False)
     assert p.returncode != 0
     text = p.stdout + p.stderr + "".join(f.read_text() for f in (tmp_path / "bad").glob("*.txt"))
     log = tmp_path / "bad" / "log.lammps"

@@ -427,9 +427,7 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
     (in.plate's ``-var pour head``, the basin's head in m) the ideal fill time is the
     falling-head one (sphcast.plate.head_fill_time), not V/Q, and there is no rho0 Q t check
     (the rate falls: the deck writes it in fill.txt's column pour_rate)."""
-    from .plate import cavity_volume
-
-    from .plate import head_fill_time
+    from .plate import cavity_volume, head_fill_time
 
     volume = volume or cavity_volume()
     fill = read_fill(out)
