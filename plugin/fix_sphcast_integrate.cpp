@@ -81,8 +81,12 @@ FixSPHCastIntegrate::FixSPHCastIntegrate(LAMMPS *lmp, int narg, char **arg) :
         reinit_shepard = 0;
       else if (strcmp(val, "shepard") == 0)
         reinit_shepard = 1;
+      else if (strcmp(val, "complete") == 0)
+        reinit_shepard = 2;
       else
-        error->all(FLERR, "Fix sphcast/integrate: reinit/target {} must be kernel or shepard", val);
+        error->all(FLERR,
+                   "Fix sphcast/integrate: reinit/target {} must be kernel, shepard or complete",
+                   val);
       iarg += 2;
       continue;
     }
@@ -417,6 +421,11 @@ void FixSPHCastIntegrate::final_integrate()
    leaves the fluid or slides off a wall loses the kernel sum of the neighbours it left, and
    a lone drop ends far below rho0, at a large tension that no physics here gives it (a free
    surface is at the ambient pressure).
+   reinit/target complete: the Shepard mean with the kernel's empty part filled at rho0,
+     G_i = min(1, (m_i W(0) / rho_i + sum_j (m_j / rho_j) W_ij) / L)   (L: the lattice's)
+     rho_i <- rho_i + max(THETA, 1 - G_i) (max(G_i <rho>_i + (1 - G_i) rho0, F rho0) - rho_i)
+   for every particle: a lone drop (G ~ 0.3) goes to rho0 at once, a complete kernel is
+   the Shepard filter.
 ------------------------------------------------------------------------- */
 
 void FixSPHCastIntegrate::reinit_density()
@@ -461,6 +470,14 @@ void FixSPHCastIntegrate::reinit_density()
       // the Shepard mean of the densities around the particle, itself included: its
       // neighbours' force-time densities (those the pair style packed), its own of now
       const double shep = (mi * w0 + s[0]) / (mi * w0 / rho[i] + s[5]);
+      if (reinit_shepard == 2) {
+        const double G = std::min(1.0, (mi * w0 / rho[i] + s[5]) / reinit_lat[type[i]]);
+        const double target =
+            std::max(G * shep + (1.0 - G) * rho0[type[i]], reinit_floor * rho0[type[i]]);
+        const double th = std::max(theta, 1.0 - G);
+        rho[i] += th * (target - rho[i]);
+        continue;
+      }
       const double target = std::max(shep, reinit_floor * rho0[type[i]]);
       if (interior || reinit_surface) rho[i] += theta * (target - rho[i]);
       continue;

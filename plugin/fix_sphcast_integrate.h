@@ -70,7 +70,7 @@ class FixSPHCastIntegrate : public Fix {
   double reinit_theta, reinit_eps, reinit_floor;
   int reinit_every;
   int reinit_surface;     // reinit/surface yes: the surface particles too, up to F rho0 only
-  int reinit_shepard;     // reinit/target shepard: relax towards the Shepard mean density
+  int reinit_shepard;     // reinit/target: 0 kernel, 1 shepard (the Shepard mean), 2 complete
   int reinit_lattice;     // reinit/lattice yes: S divided by the kernel sum of a lattice at rest
   double *reinit_lat;     // per type: a^dim sum_n W(|n| a), a = (m / rho0)^(1/dim); 1 if off
   int reinit_lat_pending; // per-atom masses and an empty group at init: found at the first reinit

@@ -24,7 +24,11 @@
    plane of the first layer's centres, what the stability suite calls "inside a wall") and
    f is also below the plane of every other surface wall particle within 1.25 dx (which
    spares a particle beside a convex edge, whose wall particles face two ways), f is put
-   back onto b's plane and the normal component of its velocity (v and vest) into the wall
+   back onto b's plane. In a concave corner (a surface wall particle with another wall
+   particle within two lattice steps in front of its plane: a floor beside a side wall, the
+   foot of a baffle) the fluid side is the intersection of the walls' half-spaces, so there f
+   below the plane of any such wall particle within 1.25 dx is inside, and goes back onto the
+   plane it is lowest below and the normal component of its velocity (v and vest) into the wall
    is removed; the ghosts then take the new values (a forward communication, only on a
    step with a correction). Pairs held on another rank reach the fluid particle's owner by
    a reverse communication. f_ID[1] counts the corrections since the fix was defined.
@@ -205,7 +209,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
 
   nsum = kgc ? NSUM_KGC : 6;
   comm_forward = 4;
-  comm_reverse = std::max(7, nsum);
+  comm_reverse = std::max(GUARD_COLS, nsum);
   vector_flag = 1;    // f_ID[1]: guard corrections so far; [2]: kgc's share of the updates
   size_vector = 2;
   extvector = 0;
@@ -582,9 +586,9 @@ void FixSPHCastWall::guard_step()
   if (atom->nmax > nmax_guard) {
     memory->destroy(guardbuf);
     nmax_guard = atom->nmax;
-    memory->create(guardbuf, nmax_guard, 7, "sphcast/wall:guard");
+    memory->create(guardbuf, nmax_guard, GUARD_COLS, "sphcast/wall:guard");
     for (int j = 0; j < nmax_guard; j++)
-      for (int k = 0; k < 7; k++) guardbuf[j][k] = 0.0;
+      for (int k = 0; k < GUARD_COLS; k++) guardbuf[j][k] = 0.0;
   }
   // per fluid particle (owned; ghosts too with newton, for the reverse communication): the
   // nearest surface wall particle within 0.75 dx (flag, squared distance, height s above its
@@ -604,23 +608,36 @@ void FixSPHCastWall::guard_step()
     const double *n = normal[b];
     const double sj = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
     double *gb = guardbuf[j];
-    const int fresh = gb[0] == 0.0 && gb[1] == 0.0;
-    if (sj >= smin) gb[1] += 1.0;
-    if (r2 >= rn2 || (gb[0] != 0.0 && gb[2] <= r2)) {
-      if (fresh && gb[1] != 0.0) gtouched_.push_back(j);
-      continue;
+    const int fresh = gb[0] == 0.0 && gb[1] == 0.0 && gb[7] == 0.0;
+    int touched = 0;
+    if (surf[b] == 2.0 && (gb[7] == 0.0 || sj < gb[8])) {
+      // of the concave corners' surface wall particles within 1.25 dx, the one f is lowest
+      // below (or least above)
+      gb[7] = 1.0;
+      gb[8] = sj;
+      for (int k = 0; k < 3; k++) gb[9 + k] = n[k];
+      touched = 1;
     }
-    if (fresh) gtouched_.push_back(j);
-    gb[0] = 1.0;
-    gb[2] = r2;
-    gb[3] = sj;
-    for (int k = 0; k < 3; k++) gb[4 + k] = n[k];
+    if (sj >= smin) {
+      gb[1] += 1.0;
+      touched = 1;
+    }
+    if (r2 < rn2 && (gb[0] == 0.0 || r2 < gb[2])) {
+      gb[0] = 1.0;
+      gb[2] = r2;
+      gb[3] = sj;
+      for (int k = 0; k < 3; k++) gb[4 + k] = n[k];
+      touched = 1;
+    }
+    if (fresh && touched) gtouched_.push_back(j);
   }
   // a correction needs a particle whose nearest surface wall particle has it below the
   // plane: on a step where no rank has one (nearly every step) nothing more is done
   int cand = 0, anycand = 0;
   for (const int j : gtouched_)
-    if (guardbuf[j][0] != 0.0 && guardbuf[j][3] < smin) cand = 1;
+    if ((guardbuf[j][0] != 0.0 && guardbuf[j][3] < smin) ||
+        (guardbuf[j][7] != 0.0 && guardbuf[j][8] < smin))
+      cand = 1;
   MPI_Allreduce(&cand, &anycand, 1, MPI_INT, MPI_MAX, world);
   if (anycand) {
     if (newton) {
@@ -629,9 +646,10 @@ void FixSPHCastWall::guard_step()
       rev_mode = REV_SUMS;
     }
 
-    // a particle below the plane of its nearest surface wall particle (within 0.75 dx), and
-    // of every other one within 1.25 dx (not beside a convex edge, whose wall particles face
-    // two ways), goes back onto the nearest one's plane
+    // a particle below the plane of a concave corner's surface wall particle within 1.25 dx
+    // goes back onto the plane it is lowest below; else a particle below the plane of its
+    // nearest surface wall particle (within 0.75 dx), and of every other one within 1.25 dx
+    // (not beside a convex edge, whose wall particles face two ways), onto the nearest one's
     double **v = atom->v;
     double **vest = atom->vest;
     const int *mask = atom->mask;
@@ -639,9 +657,16 @@ void FixSPHCastWall::guard_step()
     for (const int j : gtouched_) {
       if (j >= nlocal) continue;
       const double *gb = guardbuf[j];
-      if (gb[0] == 0.0 || gb[1] > 0.0 || !(mask[j] & fluidbit)) continue;
+      if (!(mask[j] & fluidbit)) continue;
       const double *n = gb + 4;
-      for (int k = 0; k < 3; k++) x[j][k] += (smin - gb[3]) * n[k];
+      double sj = gb[3];
+      if (gb[7] != 0.0 && gb[8] < smin) {    // below a concave corner's plane: inside
+        n = gb + 9;
+        sj = gb[8];
+      } else if (gb[0] == 0.0 || gb[1] > 0.0) {
+        continue;
+      }
+      for (int k = 0; k < 3; k++) x[j][k] += (smin - sj) * n[k];
       // no velocity into the wall (relative to a moving wall)
       const double vwn = vwall[0] * n[0] + vwall[1] * n[1] + vwall[2] * n[2];
       const double vn = v[j][0] * n[0] + v[j][1] * n[1] + v[j][2] * n[2];
@@ -659,7 +684,7 @@ void FixSPHCastWall::guard_step()
     if (all > 0) comm->forward_comm();
   }
   for (const int j : gtouched_)
-    for (int k = 0; k < 7; k++) guardbuf[j][k] = 0.0;
+    for (int k = 0; k < GUARD_COLS; k++) guardbuf[j][k] = 0.0;
 }
 
 double FixSPHCastWall::compute_vector(int n)
@@ -820,11 +845,27 @@ void FixSPHCastWall::set_surface()
     if (!(mask[i] & groupbit)) continue;
     const double *n = normal[i];
     const double nmax = std::max({std::fabs(n[0]), std::fabs(n[1]), std::fabs(n[2])});
-    long long ix[3];
-    L.index(x[i], ix);
+    long long i0[3], ix[3];
+    L.index(x[i], i0);
+    for (int k = 0; k < 3; k++) ix[k] = i0[k];
     if (nmax > 0.0)
       for (int k = 0; k < L.dim; k++) ix[k] += std::llround(n[k] / nmax);
     surf[i] = L.has(ix) ? 0.0 : 1.0;
+    if (surf[i] == 0.0 || nmax == 0.0) continue;
+    // in a concave corner (a wall site within two steps in front of b's plane: a floor
+    // beside a side wall, the foot of a baffle) the fluid side is the intersection of the
+    // walls' half-spaces, so below b's plane is inside whatever another wall particle says
+    const int kz = L.dim == 3 ? 2 : 0;
+    for (int a = -2; a <= 2 && surf[i] == 1.0; a++)
+      for (int c = -2; c <= 2 && surf[i] == 1.0; c++)
+        for (int e = -kz; e <= kz; e++) {
+          if (a * n[0] + c * n[1] + e * n[2] < 0.25) continue;
+          const long long iy[3] = {i0[0] + a, i0[1] + c, i0[2] + e};
+          if (L.has(iy)) {
+            surf[i] = 2.0;
+            break;
+          }
+        }
   }
 }
 
@@ -1028,7 +1069,7 @@ int FixSPHCastWall::pack_reverse_comm(int n, int first, double *buf)
   int m = 0;
   if (rev_mode == REV_GUARD) {
     for (int i = first; i < first + n; i++)
-      for (int k = 0; k < 7; k++) buf[m++] = guardbuf[i][k];
+      for (int k = 0; k < GUARD_COLS; k++) buf[m++] = guardbuf[i][k];
     return m;
   }
   for (int i = first; i < first + n; i++)
@@ -1040,14 +1081,17 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
   if (rev_mode == REV_GUARD) {    // the vetoes add up; the nearer wall particle wins
-    for (int i = 0; i < n; i++, m += 7) {
+    for (int i = 0; i < n; i++, m += GUARD_COLS) {
       double *gb = guardbuf[list[i]];
-      if (buf[m] == 0.0 && buf[m + 1] == 0.0) continue;    // nothing near it there
-      if (gb[0] == 0.0 && gb[1] == 0.0) gtouched_.push_back(list[i]);
-      gb[1] += buf[m + 1];
-      if (buf[m] == 0.0 || (gb[0] != 0.0 && gb[2] <= buf[m + 2])) continue;
+      const double *bb = buf + m;
+      if (bb[0] == 0.0 && bb[1] == 0.0 && bb[7] == 0.0) continue;    // nothing near it there
+      if (gb[0] == 0.0 && gb[1] == 0.0 && gb[7] == 0.0) gtouched_.push_back(list[i]);
+      gb[1] += bb[1];
+      if (bb[7] != 0.0 && (gb[7] == 0.0 || bb[8] < gb[8]))    // the most violated wins
+        for (int k = 7; k < GUARD_COLS; k++) gb[k] = bb[k];
+      if (bb[0] == 0.0 || (gb[0] != 0.0 && gb[2] <= bb[2])) continue;
       gb[0] = 1.0;
-      for (int k = 2; k < 7; k++) gb[k] = buf[m + k];
+      for (int k = 2; k < 7; k++) gb[k] = bb[k];
     }
     return;
   }
@@ -1058,7 +1102,7 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 double FixSPHCastWall::memory_usage()
 {
   return (double) atom->nmax * 4 * sizeof(double) + (double) nmax_step * 9 * sizeof(double) +
-      (double) nmax_guard * 7 * sizeof(double) +
+      (double) nmax_guard * GUARD_COLS * sizeof(double) +
       (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() +
                 fneeded_.capacity() + pidx_.capacity() + widx_.capacity() +
                 wstart_.capacity() + wfl_.capacity() + fidx_.capacity() + gw_.capacity() +

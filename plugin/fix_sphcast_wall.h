@@ -84,7 +84,11 @@ class FixSPHCastWall : public Fix {
   double guard_frac;      // wall particle's centre (normal n_b) when it is below it
   double guard_dx;        // the wall's particle spacing (at the first setup)
   bigint nguard;          // corrections so far (f_ID[1])
-  double **guardbuf;      // per atom: close walls, walls above it, r2, s, n of the nearest
+  // guardbuf per atom: [0] a surface wall particle within 0.75 dx, [1] how many within 1.25 dx
+  // have it above their plane, [2..6] r2, s, n of the nearest, [7] a concave-corner surface
+  // wall particle within 1.25 dx, [8..11] s and n of the one it is lowest below
+  static constexpr int GUARD_COLS = 12;
+  double **guardbuf;
   int nmax_guard;
   int rev_mode;
   int kgc;                // kgc yes: P_b by the first-order (linear) CSPM fit, else Shepard

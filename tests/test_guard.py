@@ -4,7 +4,9 @@ A lone fluid particle at 20 or 40 m/s (c0 = 10 m/s) goes through the Adami wall:
 guard it ends up past the plane of the first wall layer's centres (20 m/s) or leaves the box
 (40 m/s); with `guard yes` it never goes past that plane (checked every step), nothing is
 lost, and f_wallbc[1] counts the corrections. At 2 m/s it bounces off the wall long before
-the plane, the guard never acts and the trajectory is the same to the last bit.
+the plane, the guard never acts and the trajectory is the same to the last bit. Fired into
+the concave corner of the floor and the right wall, it stays out of both (the guard's rule
+for concave corners).
 """
 
 from __future__ import annotations
@@ -18,7 +20,13 @@ from conftest import expect_error, lmp
 DX = 0.01
 
 
-def _scene(guard: str, V: float, nfl: int = 1):
+def _scene(guard: str, V: float, nfl: int = 1, at: tuple | None = None, vx: float = 0.0):
+    """The floor, a left and a right wall (x > 0.07: a concave corner with the floor), and a
+    row of nfl fluid particles at y = 0.02 fired down at V; or one particle at `at` fired
+    at (vx, -V)."""
+    drop = (f"create_atoms 1 single {at[0]} {at[1]} 0 units box" if at else
+            f"region drop block 0 {nfl * DX} 0.02 {0.02 + DX} INF INF units box\n"
+            "create_atoms 1 region drop")
     l = lmp()
     for c in f"""
 units si
@@ -34,13 +42,12 @@ region left block -0.1 -0.07 0 0.1 INF INF units box
 create_atoms 2 region left
 region right block 0.07 0.1 0 0.1 INF INF units box
 create_atoms 2 region right
-region drop block 0 {nfl * DX} 0.02 {0.02 + DX} INF INF units box
-create_atoms 1 region drop
+{drop}
 mass * {1000 * DX * DX}
 set group all sph/rho 1000
 group water type 1
 group wall type 2
-velocity water set 0 {-V} 0 units box
+velocity water set {vx} {-V} 0 units box
 pair_style sphcast kernel cubic
 pair_coeff * * 1000 10 0.001 {1.2 * DX}
 neighbor {0.5 * DX} bin
@@ -51,6 +58,7 @@ timestep 1e-4
 thermo_modify lost ignore
 variable nw equal count(water)
 variable ymin equal bound(water,ymin)
+variable xmax equal bound(water,xmax)
 """.strip().splitlines():
         l.command(c)
     return l
@@ -95,6 +103,37 @@ def test_guard_is_inert_when_nothing_reaches_the_wall():
     assert y_on == y_off
 
 
+# shots into the corner of the floor and the right wall that went past the first layer's
+# plane with the guard of session 13 (0.34, 0.61 dx; 0.31 and lost), which let a particle
+# beside the corner's diagonal-normal wall particle off (it faces two ways, as at a convex
+# edge): the four of 48 shots tried (x0 0.040-0.058, vx 8-30, vy 14-30 m/s) with the
+# largest excursions
+@pytest.mark.parametrize("x0,vx,V", [(0.047, 20.0, 14.0), (0.058, 14.0, 30.0),
+                                     (0.053, 20.0, 14.0), (0.047, 30.0, 20.0)])
+def test_guard_holds_a_concave_corner(x0, vx, V):
+    """A particle fired at 14-36 m/s into the corner of the floor (wall face y = 0, first
+    layer's centres y = -0.5 dx) and the right wall (x = 0.07, centres 0.075): with the guard
+    it never gets past either plane (checked every step until it has bounced back to
+    y > 0.04) and is not lost; without it, it goes in."""
+    def worst(guard):
+        l = _scene(guard, V, at=(x0, 0.025), vx=vx)
+        w = -math.inf
+        for _ in range(150):
+            l.command("run 1 pre no post no")
+            if l.extract_variable("nw") < 1:
+                w = math.inf
+                break
+            if l.extract_variable("ymin") > 0.04:
+                break
+            w = max(w, (-0.005 - l.extract_variable("ymin")) / DX,
+                    (l.extract_variable("xmax") - 0.075) / DX)
+        l.close()
+        return w
+    assert worst("no") > 0.1
+    w = worst("yes")
+    assert w <= 1e-9, f"guarded particle {w:.3f} dx past a plane of the corner"
+
+
 @pytest.mark.parametrize("word", ["maybe", "0.7", "-0.1"])
 def test_guard_bad_value(word):
     expect_error(["units si", "dimension 2", "atom_style sph",
@@ -105,13 +144,18 @@ def test_guard_bad_value(word):
                  ["sphcast/wall", "guard", word])
 
 
-def test_guard_one_and_two_ranks_agree(tmp_path):
+@pytest.mark.parametrize("extra", [{"xhi": 0.116, "xoff": -0.003},
+                                   {"xhi": 0.246, "xoff": 0.043, "vx": 12}],
+                         ids=["floor", "corner"])
+def test_guard_one_and_two_ranks_agree(tmp_path, extra):
     """On a 2 x 1 grid cut at x = 0.003, the drop (shifted 0.3 dx off the wall columns) has
     particles on one rank whose nearest floor particle is the other rank's, and those pairs
     are held by the wall's rank (newton half list: the floor is below): they reach the
     fluid's owner by the reverse communication. The same corrections and the same positions
     and velocities after 100 steps on 1 and on 2 ranks. (Without that communication the
-    velocities differ by 11 m/s; checked.)"""
+    velocities differ by 11 m/s; checked.) "corner": the drop fired at (12, -20) m/s into the
+    corner of the floor and the right wall, the cut at x = 0.068 beside it (18 corrections,
+    5 of them by the concave-corner rule: 13 without it)."""
     import numpy as np
 
     from conftest import DECKS, read_dump_sorted, run_lmp_cli
@@ -119,7 +163,7 @@ def test_guard_one_and_two_ranks_agree(tmp_path):
     res = {}
     for n in (1, 2):
         p = run_lmp_cli(DECKS / "guard_fire.lmp", {"procs": f"{n} 1 1", "out": f"f{n}.dump",
-                                                   "xhi": 0.116, "xoff": -0.003},
+                                                   **extra},
                         nprocs=n, cwd=tmp_path, timeout=120)
         count = int(float(next(s for s in p.stdout.splitlines()
                                if s.startswith("guard corrections")).split()[-1]))

@@ -130,10 +130,10 @@ def test_reinit_is_the_documented_relaxation():
         assert np.abs(rho1 - rho0).max() > 1e-3 * RHO0
 
 
-def shepard_means(x, rho_self, rho, box):
+def shepard_means(x, rho_self, rho, box, with_volume=False):
     """(m W(0) + sum_j m W_ij) / (m W(0) / rho_self_i + sum_j (m / rho_j) W_ij) on the
     periodic 2D block: the Shepard mean of the densities around each particle, itself
-    included."""
+    included (and, with_volume, its denominator, the kernel's filled volume Gamma_i)."""
     m = RHO0 * DX * DX
     pairs, _, w = block_pairs(x, box)
     w0 = wendland2d(0.0, H)
@@ -142,7 +142,77 @@ def shepard_means(x, rho_self, rho, box):
     for a, b in ((0, 1), (1, 0)):
         np.add.at(num, pairs[:, a], m * w)
         np.add.at(den, pairs[:, a], m / rho[pairs[:, b]] * w)
-    return num / den
+    return (num / den, den) if with_volume else num / den
+
+
+def test_complete_target_is_the_documented_blend():
+    """reinit/target complete: G_i = min(1, Gamma_i / L) (Gamma_i the Shepard denominator, L
+    the square lattice's), target = max(G <rho>_i + (1 - G) rho0, F rho0), rate
+    max(THETA, 1 - G), every particle, to 1e-12 on the disordered periodic block."""
+    l = lmp(dict(dim=2, n=N))
+    l.file(str(DECK))
+    rho_n, drho_n = gather(l, "rho", 1), gather(l, "drho", 1)
+    dt = l.extract_global("dt")
+    l.close()
+    rho_star = rho_n + dt * drho_n
+    x0, rho_plain = one_step()
+    L = lattice_sum_2d(DX, H)
+    for floor, theta in ((0.5, 0.5), (1.0, 0.3)):
+        x1, rho1 = one_step(f"reinit {theta} reinit/floor {floor} reinit/target complete")
+        assert np.abs(x1 - x0).max() == 0.0
+        mean, vol = shepard_means(x1, rho_plain, rho_star, N * DX, with_volume=True)
+        G = np.minimum(1.0, vol / L)
+        assert G.min() < 0.999 and (G == 1.0).any()    # both branches of the clip are used
+        target = np.maximum(G * mean + (1.0 - G) * RHO0, floor * RHO0)
+        th = np.maximum(theta, 1.0 - G)
+        want = rho_plain + th * (target - rho_plain)
+        assert np.abs(rho1 - want).max() <= 1e-12 * RHO0, (floor, theta)
+
+
+LONE = """units si
+dimension 2
+atom_style sph
+boundary p p p
+region box block 0 0.02 0 0.02 -0.0005 0.0005
+create_box 1 box
+create_atoms 1 single 0.01 0.01 0 units box
+mass 1 $(1000.0*0.001^2)
+set group all sph/rho {rho}
+pair_style sphcast kernel wendland
+pair_coeff 1 1 1000.0 10.0 0.0 0.0013
+neighbor 0.0003 bin
+fix int all sphcast/integrate reinit 0.1 reinit/surface yes reinit/target {target}
+timestep 1e-6"""
+
+
+@pytest.mark.parametrize("rho", [900.0, 1030.0])
+def test_complete_target_takes_a_lone_drop_to_rho0_at_once(rho):
+    """A particle with no neighbour (a drop: its kernel is all but empty, G = m W(0)/(rho L)
+    = 0.28-0.36) is relaxed at the rate 1 - G, towards max(G rho + (1 - G) rho0, rho0): after
+    one step exactly that; after 10 steps within 2e-4 of rho0. The Shepard target (its own
+    density, floored at rho0) lifts a drop below rho0 at THETA = 0.1 only (0.9^10 of the way left:
+    3.5 % for 900) and leaves one above it where it is (session 12: the baffle's -4.2 % drop,
+    stretched by a wall faster than that rate restores it)."""
+    out = {}
+    for target in ("complete", "shepard"):
+        l = lmp()
+        for c in LONE.format(rho=rho, target=target).splitlines():
+            l.command(c)
+        l.command("run 1")
+        r1 = gather(l, "rho", 1)[0]
+        l.command("run 9")
+        out[target] = r1, gather(l, "rho", 1)[0]
+        l.close()
+    m, h = 1000.0 * 1e-6, 1.3e-3
+    G = m * wendland2d(0.0, h) / rho / lattice_sum_2d(1e-3, h)
+    assert 0.25 < G < 0.4
+    want1 = rho + (1.0 - G) * (max(G * rho + (1.0 - G) * RHO0, RHO0) - rho)    # F = 1
+    assert abs(out["complete"][0] - want1) <= 1e-12 * RHO0
+    assert abs(out["complete"][1] / RHO0 - 1.0) < 2e-4
+    if rho < RHO0:
+        assert abs(out["shepard"][1] / RHO0 - 1.0) > 0.03
+    else:
+        assert out["shepard"][1] == rho
 
 
 def test_shepard_target_is_the_documented_mean():
@@ -340,7 +410,7 @@ def test_reinit_every_n_steps_at_the_rate_of_n_steps():
     ("reinit/lattice no", "reinit/lattice needs reinit"),
     ("reinit 0.1 reinit/lattice 1", "reinit/lattice 1 must be yes or no"),
     ("reinit/target shepard", "reinit/target needs reinit"),
-    ("reinit 0.1 reinit/target mean", "reinit/target mean must be kernel or shepard"),
+    ("reinit 0.1 reinit/target mean", "reinit/target mean must be kernel, shepard or complete"),
 ])
 def test_reinit_errors(args, word):
     cmds = [f"include {DECK}", "unfix int", f"fix int all sphcast/integrate {args}"]
