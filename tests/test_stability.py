@@ -90,6 +90,8 @@ RUNS = [(c.name, s.label) for c in stability.CASES for s in c.setups]
 
 
 def _word(label: str) -> str:
+    if "complete reinit" in label:
+        return "complete"
     if "Shepard" in label:
         return "shepard"
     if "reinit/surface" in label:

@@ -97,6 +97,13 @@ _SHEPARD_VARS = {"guard": "yes", "reinit": 0.1, "rsurface": "yes", "rtarget": "s
                  "c0fac": 20.0}
 
 
+# session 14: reinit towards the Shepard mean with the kernel's empty part at rho0
+# (reinit/target complete: a drop goes to rho0 at once), 0.4 per step, c0 = 25 sqrt(2gH),
+# and the guard's concave-corner rule
+COMPLETE = "sphcast, Adami wall, guard, complete reinit 0.4, c0 x2.5"
+_COMPLETE_VARS = {"guard": "yes", "reinit": 0.4, "rtarget": "complete", "c0fac": 25.0}
+
+
 def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
     s = [Setup("sphcast, Adami wall", "dambreak/in.dambreak", {"wall": "adami"}),
          Setup("sphcast, Adami wall, guard", "dambreak/in.dambreak",
@@ -108,6 +115,7 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
          # session 11: reinit towards the Shepard mean density (a density filter) at 0.1 per
          # step, with the wall's guard (the casting deck's default)
          Setup(SHEPARD, "dambreak/in.dambreak", {"wall": "adami", **_SHEPARD_VARS}),
+         Setup(COMPLETE, "dambreak/in.dambreak", {"wall": "adami", **_COMPLETE_VARS}),
          Setup("sphcast, stock sph/stationary wall", "dambreak/in.dambreak", {"wall": "stationary"}),
          Setup("stock sph/taitwater + sph/stationary", "dambreak/in.dambreak_stock",
                dict(extra_stock or {}), adaptive=False, column=STOCK)]
@@ -123,8 +131,11 @@ def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
                     "rsurface": "yes", "c0fac": 20.0}),
              # session 11: the same with reinit towards the Shepard mean density
              Setup("sphcast, Adami wall, inlet buffer 3, guard, Shepard reinit, c0 x2", deck,
-                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_SHEPARD_VARS})] \
-        if buffer else [Setup(SHEPARD, deck, {"style": "sphcast", "wall": "adami", **_SHEPARD_VARS})]
+                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_SHEPARD_VARS}),
+             Setup("sphcast, Adami wall, inlet buffer 3, guard, complete reinit 0.4, c0 x2.5", deck,
+                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_COMPLETE_VARS})] \
+        if buffer else [Setup(SHEPARD, deck, {"style": "sphcast", "wall": "adami", **_SHEPARD_VARS}),
+                        Setup(COMPLETE, deck, {"style": "sphcast", "wall": "adami", **_COMPLETE_VARS})]
     return [Setup("sphcast, Adami wall", deck, {"style": "sphcast", "wall": "adami"}), *extra,
             Setup("sphcast, Adami wall, guard", deck,
                   {"style": "sphcast", "wall": "adami", "guard": "yes"}),
