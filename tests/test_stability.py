@@ -84,6 +84,10 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     # criterion at this size (measured 2026-12-21: 0.6 % in the dam breaks, baffle 2.4 %,
     # inlet 1.7 %); the jet at dx = 2 mm: 4.9 % at its start (t = 5 ms)
     ("jet", "shepard"): {"rho"},
+    # complete: guard + reinit 0.4 towards the Shepard mean with the kernel's empty part at
+    # rho0 (reinit/target complete) + c0fac 25 (session 14) has no entry: every case must
+    # pass every criterion (measured 2026-12-22 at this size: dam breaks 0.3 %, jet 0.9 %,
+    # baffle 2.5 %, inlet 0.5 %; at full size every case survives too, docs/stability.md)
 }
 
 RUNS = [(c.name, s.label) for c in stability.CASES for s in c.setups]

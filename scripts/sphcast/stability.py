@@ -507,7 +507,12 @@ def write_markdown(results: list[dict], path: Path, size: str, argv: list[str],
          f"{meta.get('date', time.strftime('%Y-%m-%d'))}, {meta.get('machine', _machine())}, "
          f"{meta.get('build', _build())}, one run at a time, "
          f"{total / 60:.1f} min of runs). "
-         "The numbers below and `docs/stability.json` come from that run. CI runs the same cases "
+         + ("That run made the rows of the cases and setups it names; the other rows are "
+            "earlier runs kept from the last report (`docs/stability.json` holds every run's "
+            "command; the findings below say when each was made). "
+            if any(a.startswith(("--setups", "--cases")) for a in argv) else
+            "The numbers below and `docs/stability.json` come from that run. ")
+         + "CI runs the same cases "
          "at lower resolution in `tests/test_stability.py` (`--size ci`).", "",
          "A run **survives** when it ends without a LAMMPS error and with no NaN or inf in its "
          "diagnostics, loses no fluid particle, leaves none inside a wall (past the centre of "
