@@ -24,14 +24,16 @@
    plane of the first layer's centres, what the stability suite calls "inside a wall") and
    f is also below the plane of every other surface wall particle within 1.25 dx (which
    spares a particle beside a convex edge, whose wall particles face two ways), f is put
-   back onto b's plane. In a concave corner (a surface wall particle with another wall
-   particle within two lattice steps in front of its plane: a floor beside a side wall, the
-   foot of a baffle) the fluid side is the intersection of the walls' half-spaces, so there f
-   below the plane of any such wall particle within 1.25 dx is inside, and goes back onto the
-   plane it is lowest below and the normal component of its velocity (v and vest) into the wall
+   back onto b's plane and the normal component of its velocity (v and vest) into the wall
    is removed; the ghosts then take the new values (a forward communication, only on a
    step with a correction). Pairs held on another rank reach the fluid particle's owner by
    a reverse communication. f_ID[1] counts the corrections since the fix was defined.
+   `guard/corners yes` (off by default) adds a rule for concave corners: a surface wall
+   particle with another wall particle within two lattice steps in front of its plane whose
+   normal turns from its own by more than 41 degrees (a floor beside a side wall, the foot
+   of a baffle) is a concave-corner particle. There the fluid side is the intersection of
+   the walls' half-spaces, so f below the plane of any such particle within 1.25 dx is
+   inside, and goes back onto the plane it is lowest below (checked before the rule above).
 ------------------------------------------------------------------------- */
 
 #include "fix_sphcast_wall.h"
@@ -59,6 +61,8 @@
 #include <cmath>
 #include <cstring>
 #include <algorithm>
+#include <array>
+#include <unordered_map>
 #include <unordered_set>
 
 using namespace LAMMPS_NS;
@@ -87,18 +91,30 @@ struct WallLattice {
     for (int k = 0; k < 3; k++) ix[k] = dim == 2 && k == 2 ? 0 : std::llround((p[k] - lo[k]) / dx);
   }
   bool has(const long long *ix) const { return occupied.count(key(ix)) != 0; }
+  // with normals: the wall particle's normal at a site (nullptr: no wall particle there)
+  std::unordered_map<long long, std::array<double, 3>> nrm;
+  const double *normal_at(const long long *ix) const
+  {
+    const auto it = nrm.find(key(ix));
+    return it == nrm.end() ? nullptr : it->second.data();
+  }
 };
 
-WallLattice wall_lattice(LAMMPS *lmp, int groupbit, double dx)
+// every wall particle's site (all ranks'), and with normal != nullptr its normal too
+WallLattice wall_lattice(LAMMPS *lmp, int groupbit, double dx, double **normal = nullptr)
 {
   Atom *atom = lmp->atom;
   WallLattice L;
   L.dim = lmp->domain->dimension;
   L.dx = dx;
+  const int nv = normal ? 6 : 3;
   std::vector<double> mine;
   for (int i = 0; i < atom->nlocal; i++)
-    if (atom->mask[i] & groupbit)
+    if (atom->mask[i] & groupbit) {
       for (int k = 0; k < 3; k++) mine.push_back(atom->x[i][k]);
+      if (normal)
+        for (int k = 0; k < 3; k++) mine.push_back(normal[i][k]);
+    }
   const int nprocs = lmp->comm->nprocs;
   int nme = (int) mine.size();
   std::vector<int> counts(nprocs), displs(nprocs);
@@ -113,18 +129,20 @@ WallLattice wall_lattice(LAMMPS *lmp, int groupbit, double dx)
                  MPI_DOUBLE, lmp->world);
   double hi[3] = {-1e300, -1e300, -1e300};
   for (int k = 0; k < 3; k++) L.lo[k] = 1e300;
-  for (int p = 0; p < ntot; p += 3)
+  for (int p = 0; p < ntot; p += nv)
     for (int k = 0; k < 3; k++) {
       L.lo[k] = std::min(L.lo[k], all[p + k]);
       hi[k] = std::max(hi[k], all[p + k]);
     }
   for (int k = 0; k < 3; k++) L.nx[k] = std::llround((hi[k] - L.lo[k]) / dx) + 1;
   if (L.dim == 2) L.nx[2] = 1;
-  L.occupied.reserve(ntot / 3 * 2);
-  for (int p = 0; p < ntot; p += 3) {
+  L.occupied.reserve(ntot / nv * 2);
+  if (normal) L.nrm.reserve(ntot / nv * 2);
+  for (int p = 0; p < ntot; p += nv) {
     long long ix[3];
     L.index(&all[p], ix);
     L.occupied.insert(WallLattice::key(ix));
+    if (normal) L.nrm[WallLattice::key(ix)] = {all[p + 3], all[p + 4], all[p + 5]};
   }
   return L;
 }
@@ -136,7 +154,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), tension(0), normals_auto(1), moving(0),
     normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
     comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
-    guard(0), guard_frac(0.0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS), kgc(0), nsum(6), kgc_used(0), kgc_tried(0)
+    guard(0), guard_frac(0.0), guard_corners(0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS), kgc(0), nsum(6), kgc_used(0), kgc_tried(0)
 {
   const std::string cmd = "Fix sphcast/wall";
   if (narg < 4) utils::missing_cmd_args(FLERR, "fix sphcast/wall", error);
@@ -155,7 +173,8 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string key = arg[iarg];
     if (key != "model" && key != "slip" && key != "normals" && key != "velocity" &&
-        key != "continuity" && key != "guard" && key != "kgc" && key != "tension")
+        key != "continuity" && key != "guard" && key != "guard/corners" && key != "kgc" &&
+        key != "tension")
       error->all(FLERR, "{}: unknown keyword {}", cmd, key);
     const int need = key == "velocity" ? 3 : 1;
     if (iarg + need >= narg) error->all(FLERR, "{}: keyword {} needs {} value(s)", cmd, key, need);
@@ -190,6 +209,8 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
           error->all(FLERR, "{}: guard {} must be no, yes or a fraction of the spacing in "
                             "[0, 0.5]", cmd, val);
       }
+    } else if (key == "guard/corners") {
+      guard_corners = sphcast::parse_yes_no(error, cmd, key, val.c_str());
     } else if (key == "tension") {
       tension = sphcast::parse_yes_no(error, cmd, key, val.c_str());
     } else if (key == "kgc") {
@@ -206,6 +227,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "{}: continuity approach belongs to model paper", cmd);
   if (model == MODEL_PAPER && noslip)
     error->all(FLERR, "{}: slip no needs model adami (the paper's wall is free-slip)", cmd);
+  if (guard_corners && !guard) error->all(FLERR, "{}: guard/corners yes needs guard", cmd);
 
   nsum = kgc ? NSUM_KGC : 6;
   comm_forward = 4;
@@ -840,7 +862,7 @@ void FixSPHCastWall::set_surface()
   double **x = atom->x;
   const int *mask = atom->mask;
   guard_dx = mean_spacing(atom, groupbit, pair->rho0, domain->dimension, world, 0.0);
-  const WallLattice L = wall_lattice(lmp, groupbit, guard_dx);
+  const WallLattice L = wall_lattice(lmp, groupbit, guard_dx, guard_corners ? normal : nullptr);
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double *n = normal[i];
@@ -851,17 +873,24 @@ void FixSPHCastWall::set_surface()
     if (nmax > 0.0)
       for (int k = 0; k < L.dim; k++) ix[k] += std::llround(n[k] / nmax);
     surf[i] = L.has(ix) ? 0.0 : 1.0;
-    if (surf[i] == 0.0 || nmax == 0.0) continue;
-    // in a concave corner (a wall site within two steps in front of b's plane: a floor
-    // beside a side wall, the foot of a baffle) the fluid side is the intersection of the
-    // walls' half-spaces, so below b's plane is inside whatever another wall particle says
+    if (!guard_corners || surf[i] == 0.0 || nmax == 0.0) continue;
+    // in a concave corner (a wall particle within two steps in front of b's plane whose
+    // normal turns from b's by more than 41 degrees: a floor beside a side wall, the foot of
+    // a baffle) the fluid side is the intersection of the walls' half-spaces, so below b's
+    // plane is inside whatever another wall particle says. (A staircase of a sloping or
+    // curved wall on the lattice has its next step in front of b's plane too, but with
+    // about b's normal; the fluid in its notches may be below b's plane: not a corner.)
+    const double inrm = 1.0 / std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     const int kz = L.dim == 3 ? 2 : 0;
     for (int a = -2; a <= 2 && surf[i] == 1.0; a++)
       for (int c = -2; c <= 2 && surf[i] == 1.0; c++)
         for (int e = -kz; e <= kz; e++) {
-          if (a * n[0] + c * n[1] + e * n[2] < 0.25) continue;
+          if ((a * n[0] + c * n[1] + e * n[2]) * inrm < 0.25) continue;
           const long long iy[3] = {i0[0] + a, i0[1] + c, i0[2] + e};
-          if (L.has(iy)) {
+          const double *m = L.normal_at(iy);
+          if (!m) continue;
+          const double mm = std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+          if (mm > 0.0 && (m[0] * n[0] + m[1] * n[1] + m[2] * n[2]) * inrm / mm < 0.75) {
             surf[i] = 2.0;
             break;
           }

@@ -49,7 +49,8 @@ class FixSPHCastWall : public Fix {
   int moving;
 
   double **normal;     // per-atom unit normal into the fluid (owned: migrates; ghosts: comm)
-  double *surf;        // per atom: 1 for a first-layer wall particle (guard), migrates too
+  double *surf;        // per atom: 1 for a first-layer wall particle (guard; 2 in a concave corner
+                       // with guard/corners yes), migrates too
   int nmax_normal;
   double **sums;       // per step: sum V W, sum V W P_b|j, sum V W v_j (3), listed pairs
   double **vtilde;     // velocity used for the wall in the viscous term (no-slip)
@@ -82,6 +83,7 @@ class FixSPHCastWall : public Fix {
 
   int guard;              // guard yes|F: fluid put back onto the plane F dx above the nearest
   double guard_frac;      // wall particle's centre (normal n_b) when it is below it
+  int guard_corners;      // guard/corners yes: the concave-corner rule (surf = 2 there)
   double guard_dx;        // the wall's particle spacing (at the first setup)
   bigint nguard;          // corrections so far (f_ID[1])
   // guardbuf per atom: [0] a surface wall particle within 0.75 dx, [1] how many within 1.25 dx

@@ -5,8 +5,8 @@ guard it ends up past the plane of the first wall layer's centres (20 m/s) or le
 (40 m/s); with `guard yes` it never goes past that plane (checked every step), nothing is
 lost, and f_wallbc[1] counts the corrections. At 2 m/s it bounces off the wall long before
 the plane, the guard never acts and the trajectory is the same to the last bit. Fired into
-the concave corner of the floor and the right wall, it stays out of both (the guard's rule
-for concave corners).
+the concave corner of the floor and the right wall, it stays out of both with `guard/corners
+yes` (the rule for concave corners), and gets in with the plain guard.
 """
 
 from __future__ import annotations
@@ -103,18 +103,19 @@ def test_guard_is_inert_when_nothing_reaches_the_wall():
     assert y_on == y_off
 
 
-# shots into the corner of the floor and the right wall that went past the first layer's
-# plane with the guard of session 13 (0.34, 0.61 dx; 0.31 and lost), which let a particle
-# beside the corner's diagonal-normal wall particle off (it faces two ways, as at a convex
-# edge): the four of 48 shots tried (x0 0.040-0.058, vx 8-30, vy 14-30 m/s) with the
-# largest excursions
+# shots into the corner of the floor and the right wall that go past the first layer's
+# plane with the plain guard (0.34, 0.61 dx; 0.31 and lost), which lets a particle beside
+# the corner's diagonal-normal wall particle off (it faces two ways, as at a convex edge):
+# the four of 48 shots tried (x0 0.040-0.058, vx 8-30, vy 14-30 m/s) with the largest
+# excursions
 @pytest.mark.parametrize("x0,vx,V", [(0.047, 20.0, 14.0), (0.058, 14.0, 30.0),
                                      (0.053, 20.0, 14.0), (0.047, 30.0, 20.0)])
 def test_guard_holds_a_concave_corner(x0, vx, V):
     """A particle fired at 14-36 m/s into the corner of the floor (wall face y = 0, first
-    layer's centres y = -0.5 dx) and the right wall (x = 0.07, centres 0.075): with the guard
-    it never gets past either plane (checked every step until it has bounced back to
-    y > 0.04) and is not lost; without it, it goes in."""
+    layer's centres y = -0.5 dx) and the right wall (x = 0.07, centres 0.075): with `guard
+    yes guard/corners yes` it never gets past either plane (checked every step until it has
+    bounced back to y > 0.04) and is not lost; without the guard, and with the plain guard,
+    it goes in."""
     def worst(guard):
         l = _scene(guard, V, at=(x0, 0.025), vx=vx)
         w = -math.inf
@@ -130,8 +131,20 @@ def test_guard_holds_a_concave_corner(x0, vx, V):
         l.close()
         return w
     assert worst("no") > 0.1
-    w = worst("yes")
+    assert worst("yes") > 0.1      # the plain guard: spared by the corner's diagonal normal
+    w = worst("yes guard/corners yes")
     assert w <= 1e-9, f"guarded particle {w:.3f} dx past a plane of the corner"
+
+
+@pytest.mark.parametrize("words,expect", [
+    ("guard no guard/corners yes", ["sphcast/wall", "guard/corners yes needs guard"]),
+    ("guard yes guard/corners maybe", ["sphcast/wall", "guard/corners", "maybe"])])
+def test_guard_corners_errors(words, expect):
+    expect_error(["units si", "dimension 2", "atom_style sph",
+                  "region box block 0 1 0 1 -0.1 0.1", "create_box 2 box",
+                  "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 0.001 0.1",
+                  "group water type 1", "group wall type 2",
+                  f"fix w wall sphcast/wall water {words}"], expect)
 
 
 @pytest.mark.parametrize("word", ["maybe", "0.7", "-0.1"])
@@ -145,7 +158,7 @@ def test_guard_bad_value(word):
 
 
 @pytest.mark.parametrize("extra", [{"xhi": 0.116, "xoff": -0.003},
-                                   {"xhi": 0.246, "xoff": 0.043, "vx": 12}],
+                                   {"xhi": 0.246, "xoff": 0.043, "vx": 12, "corners": "yes"}],
                          ids=["floor", "corner"])
 def test_guard_one_and_two_ranks_agree(tmp_path, extra):
     """On a 2 x 1 grid cut at x = 0.003, the drop (shifted 0.3 dx off the wall columns) has
@@ -155,7 +168,7 @@ def test_guard_one_and_two_ranks_agree(tmp_path, extra):
     and velocities after 100 steps on 1 and on 2 ranks. (Without that communication the
     velocities differ by 11 m/s; checked.) "corner": the drop fired at (12, -20) m/s into the
     corner of the floor and the right wall, the cut at x = 0.068 beside it (18 corrections,
-    5 of them by the concave-corner rule: 13 without it)."""
+    13 with the plain guard), with guard/corners yes."""
     import numpy as np
 
     from conftest import DECKS, read_dump_sorted, run_lmp_cli

@@ -99,9 +99,10 @@ _SHEPARD_VARS = {"guard": "yes", "reinit": 0.1, "rsurface": "yes", "rtarget": "s
 
 # session 14: reinit towards the Shepard mean with the kernel's empty part at rho0
 # (reinit/target complete: a drop goes to rho0 at once), 0.4 per step, c0 = 25 sqrt(2gH),
-# and the guard's concave-corner rule
-COMPLETE = "sphcast, Adami wall, guard, complete reinit 0.4, c0 x2.5"
-_COMPLETE_VARS = {"guard": "yes", "reinit": 0.4, "rtarget": "complete", "c0fac": 25.0}
+# and the guard's concave-corner rule (fix sphcast/wall guard/corners yes)
+COMPLETE = "sphcast, Adami wall, guard + corners, complete reinit 0.4, c0 x2.5"
+_COMPLETE_VARS = {"guard": "yes", "corners": "yes", "reinit": 0.4, "rtarget": "complete",
+                  "c0fac": 25.0}
 
 
 def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
@@ -132,7 +133,8 @@ def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
              # session 11: the same with reinit towards the Shepard mean density
              Setup("sphcast, Adami wall, inlet buffer 3, guard, Shepard reinit, c0 x2", deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3, **_SHEPARD_VARS}),
-             Setup("sphcast, Adami wall, inlet buffer 3, guard, complete reinit 0.4, c0 x2.5", deck,
+             Setup("sphcast, Adami wall, inlet buffer 3, guard + corners, complete reinit 0.4, c0 x2.5",
+                   deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3, **_COMPLETE_VARS})] \
         if buffer else [Setup(SHEPARD, deck, {"style": "sphcast", "wall": "adami", **_SHEPARD_VARS}),
                         Setup(COMPLETE, deck, {"style": "sphcast", "wall": "adami", **_COMPLETE_VARS})]
