@@ -638,7 +638,10 @@ def main(argv: list[str] | None = None) -> int:
                 old = json.loads(jf.read_text())
                 if old.get("size") == a.size:
                     done = {(r["case"], r["setup"]) for r in results}
-                    all_res = [r for r in old["results"] if (r["case"], r["setup"]) not in done] + results
+                    known = {(c.name, s.label) for c in CASES for s in c.setups}
+                    # a setup renamed or removed since is dropped, not kept as a stale row
+                    all_res = [r for r in old["results"] if (r["case"], r["setup"]) not in done
+                               and (r["case"], r["setup"]) in known] + results
                     order = {(c.name, s.label): k for k, (c, s) in
                              enumerate((c, s) for c in CASES for s in c.setups)}
                     all_res.sort(key=lambda r: order.get((r["case"], r["setup"]), 1e9))
