@@ -318,3 +318,44 @@ def test_report_pareto(tmp_path):
     assert "| 0.01 | g kernel=wendland | 80 |" in md
     assert "| kernel = wendland | cubic |" in md
     assert "Lost atoms" in md
+
+
+def test_stability_sweep_judges_as_the_suite(tmp_path):
+    """`python -m sphcast.stability --sweep` writes the suite as a sweep (metric
+    stability:CASE); `sphcast batch` on it gives each run the verdict and max |rho/rho0 - 1|
+    that sphcast.stability.run_one gives the same run (CI size: the baffle with the
+    surviving setup, which survives; stock sph/taitwater on the same baffle, which does not).
+    An unknown stability case is a sweep error that names it."""
+    sw = tmp_path / "stab.toml"
+    p = subprocess.run([sys.executable, "-m", "sphcast.stability", "--size", "ci", "--cases",
+                        "baffle", "--setups", "complete reinit,stock sph/taitwater", "--sweep",
+                        str(sw)], cwd=ROOT, env=env(), capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert sw.read_text().count("[[group]]") == 2
+    out = tmp_path / "res"
+    p = batch(sw, "--out", out, "--jobs", "1", "-q", timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    rows = {r["group"]: r for r in read_summary(out)}
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from sphcast import stability
+
+    case = stability.case_by_name("baffle")
+    seen = set()
+    for st in case.setups:
+        key = f"baffle: {st.label}"
+        if key not in rows:
+            continue
+        seen.add(st.label)
+        ref = stability.run_one(case, st, "ci", tmp_path / "suite", timeout=300)
+        row = rows[key]
+        assert row["status"] == "ok", row
+        assert (row["survived"] == "True") == ref["survived"], (row, ref["fails"])
+        assert float(row["ref_error"]) == pytest.approx(ref["drho_max"], rel=1e-12)
+    assert seen == {stability.COMPLETE, "stock sph/taitwater + sph/stationary"}
+    assert rows[f"baffle: {stability.COMPLETE}"]["survived"] == "True"
+    assert rows["baffle: stock sph/taitwater + sph/stationary"]["survived"] == "False"
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\n[[group]]\ndeck = "inputs/stability/in.baffle"\n'
+                   'metric = "stability:nosuch"\n')
+    p = batch(bad, "--list", timeout=60)
+    assert p.returncode != 0 and "stability:nosuch" in p.stderr, p.stderr

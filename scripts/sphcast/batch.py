@@ -170,9 +170,10 @@ def load_sweep(path: str | Path) -> tuple[str, str, list[Case]]:
         if not isinstance(label, str):
             raise SweepError(f"{where}: label must be a string, got {label!r}")
         metric = g.get("metric", METRIC_BY_DECK.get(Path(deck).name, "none"))
-        if metric not in METRICS:
+        if metric_spec(metric) is None:
             raise SweepError(f"{where}: unknown metric '{metric}' (expected one of "
-                             f"{', '.join(METRICS)})")
+                             f"{', '.join(METRICS)}, or stability:CASE with CASE one of "
+                             f"{', '.join(_stability_cases())})")
         gv = _table(g.get("vars", {}), f"{where}: vars")
         gg = _table(g.get("grid", {}), f"{where}: grid")
         for k in gv:
@@ -281,6 +282,45 @@ def _po_metrics(lmp, rank0: bool) -> dict:
     m = poiseuille_metrics(x[fl], v[fl], t)
     m["ref_error"] = m["rms_u"]
     return m
+
+
+def _stability_cases() -> list[str]:
+    from .stability import CASES
+
+    return [c.name for c in CASES]
+
+
+def _stability_metric(name: str):
+    """stability:CASE: the stability suite's verdict (sphcast.stability.judge with the case's
+    g, height scale and progress threshold) from the diagnostics that
+    inputs/stability/diag.lmp wrote into the case folder (the worker passes -var diag)."""
+    from . import stability
+
+    case = stability.case_by_name(name)
+
+    def score(lmp, rank0: bool) -> dict:
+        if not rank0:
+            return {}
+        # adaptive: the step floor is checked; a fixed-step (stock) run meets it trivially
+        v = stability.judge(stability.read_diag(Path("stability.diag")), g=case.g,
+                            lref=case.lref, adaptive=True,
+                            progress_min=case.progress[0] if case.progress else None)
+        keep = ("survived", "drho_max", "drho_bulk_max", "nover_max", "lost", "inside", "nout",
+                "energy_gain", "dt_min_ratio", "vmax", "progress", "t_first_fail")
+        return {"ref_error": v.get("drho_max"), **{k: v[k] for k in keep if k in v},
+                "fails": "; ".join(v["fails"])}
+
+    return None, score, f"max |rho/rho0 - 1| (stability case {name}; 'survived' has the verdict)"
+
+
+def metric_spec(metric: str):
+    """(run after the deck or None, metrics(lmp, rank0), what ref_error is) of a metric
+    name, or None if there is no such metric."""
+    if metric in METRICS:
+        return METRICS[metric]
+    if metric.startswith("stability:") and metric.split(":", 1)[1] in _stability_cases():
+        return _stability_metric(metric.split(":", 1)[1])
+    return None
 
 
 # name: (run after the deck or None, metrics(lmp, rank0), what ref_error is)
@@ -467,11 +507,18 @@ def run_worker(case_dir: str | Path) -> int:
     if rank0:
         attempt = (int(af.read_text()) if af.exists() else 0) + 1
         write_atomic(af, f"{attempt}\n")
-    after, score, ref_kind = METRICS[spec["metric"]]
+    after, score, ref_kind = metric_spec(spec["metric"])
     part = case_dir / ".log.lammps.part"
     args = ["-screen", "none", "-log", str(part), "-nocite"]
     for k, v in spec["vars"].items():
         args += ["-var", k, v]
+    if spec["metric"].startswith("stability:"):
+        # the suite's diagnostics, written to stability.diag in the case folder (a rerun of
+        # an interrupted case starts the file again)
+        from .stability import diag_deck
+
+        (case_dir / "stability.diag").unlink(missing_ok=True)
+        args += ["-var", "diag", str(diag_deck())]
     m: dict = {"case": spec["case"], "deck": spec["deck"], "group": spec["group"],
                "vars": spec["vars"], "metric": spec["metric"], "status": "ok", "message": "",
                "attempt": attempt, "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

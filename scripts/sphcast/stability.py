@@ -33,6 +33,7 @@ import math
 import os
 import platform
 import re
+import shlex
 import subprocess
 import sys
 import time
@@ -586,6 +587,45 @@ def write_markdown(results: list[dict], path: Path, size: str, argv: list[str],
 NOTES = ("<!-- findings: kept by python -m sphcast.stability -->", "<!-- /findings -->")
 
 
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    return json.dumps(str(v))
+
+
+def sweep_toml(runs: list[tuple[Case, Setup]], size: str, argv: list[str]) -> str:
+    """A sweep file (docs/batch.md) with one group per run: its deck, the case's and the
+    setup's variables at this size, and the metric stability:CASE, which judges the run as
+    this module does. Runs of cases on more than one rank are left out (a sweep's cases all
+    run on --np ranks)."""
+    L = ["# The stability suite as a sweep for `sphcast batch` (docs/stability.md): one group",
+         "# per case and setup, each scored by metric stability:CASE (sphcast.stability.judge;",
+         "# ref_error = max |rho/rho0 - 1|, 'survived' the verdict). Written by",
+         "#     python -m sphcast.stability " + shlex.join(argv),
+         f"# Size {size}. Run: sphcast batch THIS_FILE (results/<name>/summary.csv).",
+         f'name = "stability_{size}"',
+         f'description = "stability suite at size {size}, as sphcast.stability runs it"', ""]
+    left = []
+    for c, st in runs:
+        if c.np > 1:
+            left.append(c.name)
+            continue
+        v = {**c.vars, **c.sizes[size], **st.vars}
+        for k in _STOCK_DROP.get(st.deck, ()):
+            v.pop(k, None)
+        L += ["[[group]]", f"label = {_toml_value(c.name + ': ' + st.label)}",
+              f"deck = {_toml_value('inputs/' + st.deck)}",
+              f'metric = "stability:{c.name}"',
+              "vars = { " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }", ""]
+    if left:
+        L.insert(5, "# Left out (they need more than one rank per case): "
+                    + ", ".join(dict.fromkeys(left)) + "; run them with "
+                    "`python -m sphcast.stability --cases NAME`.")
+    return "\n".join(L)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(prog="python -m sphcast.stability", description=__doc__,
@@ -598,6 +638,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=None, help="seconds per run")
     ap.add_argument("--force", action="store_true", help="rerun finished runs")
     ap.add_argument("--list", action="store_true", help="print the runs and stop")
+    ap.add_argument("--sweep", default="", metavar="FILE",
+                    help="write the runs as a sweep file for `sphcast batch` (metric "
+                         "stability:CASE; the MPI case, which needs 2 ranks per case, is left "
+                         "out) and stop")
     ap.add_argument("--report", action="store_true",
                     help="only rewrite OUT/stability.md from OUT/stability.json (runs nothing)")
     a = ap.parse_args(argv)
@@ -615,6 +659,9 @@ def main(argv: list[str] | None = None) -> int:
             if keep and not any(k in s.label for k in keep):
                 continue
             runs.append((c, s))
+    if a.sweep:
+        Path(a.sweep).write_text(sweep_toml(runs, a.size, argv))
+        return 0
     if a.list:
         for c, s in runs:
             print(f"{c.name:12s} {s.label:45s} {shell_command(c, s, a.size)}")
