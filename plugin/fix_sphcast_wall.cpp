@@ -877,9 +877,10 @@ void FixSPHCastWall::set_surface()
     // in a concave corner (a wall particle within two steps in front of b's plane whose
     // normal turns from b's by more than 41 degrees: a floor beside a side wall, the foot of
     // a baffle) the fluid side is the intersection of the walls' half-spaces, so below b's
-    // plane is inside whatever another wall particle says. (A staircase of a sloping or
-    // curved wall on the lattice has its next step in front of b's plane too, but with
-    // about b's normal; the fluid in its notches may be below b's plane: not a corner.)
+    // plane is inside whatever another wall particle says. (A staircase of a sloping wall
+    // with smooth normals from a mesh has its next step in front of b's plane but about b's
+    // normal: not a corner. With normals auto its step particles turn by 45 degrees and
+    // the whole staircase counts as corners: docs/fix_sphcast_wall.md.)
     const double inrm = 1.0 / std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     const int kz = L.dim == 3 ? 2 : 0;
     for (int a = -2; a <= 2 && surf[i] == 1.0; a++)

@@ -324,8 +324,9 @@ def test_stability_sweep_judges_as_the_suite(tmp_path):
     """`python -m sphcast.stability --sweep` writes the suite as a sweep (metric
     stability:CASE); `sphcast batch` on it gives each run the verdict and max |rho/rho0 - 1|
     that sphcast.stability.run_one gives the same run (CI size: the baffle with the
-    surviving setup, which survives; stock sph/taitwater on the same baffle, which does not).
-    An unknown stability case is a sweep error that names it."""
+    surviving setup, which survives; stock sph/taitwater on the same baffle, which does not;
+    the plain Adami wall's jet, which crashes). An unknown stability case or a metric that is
+    not a string is a sweep error."""
     sw = tmp_path / "stab.toml"
     p = subprocess.run([sys.executable, "-m", "sphcast.stability", "--size", "ci", "--cases",
                         "baffle", "--setups", "complete reinit,stock sph/taitwater", "--sweep",
@@ -354,8 +355,22 @@ def test_stability_sweep_judges_as_the_suite(tmp_path):
     assert seen == {stability.COMPLETE, "stock sph/taitwater + sph/stationary"}
     assert rows[f"baffle: {stability.COMPLETE}"]["survived"] == "True"
     assert rows["baffle: stock sph/taitwater + sph/stationary"]["survived"] == "False"
-    bad = tmp_path / "bad.toml"
-    bad.write_text('name = "x"\n[[group]]\ndeck = "inputs/stability/in.baffle"\n'
-                   'metric = "stability:nosuch"\n')
-    p = batch(bad, "--list", timeout=60)
-    assert p.returncode != 0 and "stability:nosuch" in p.stderr, p.stderr
+    # a run that crashes (the CI-size jet with the plain Adami wall: a density runaway) is a
+    # verdict too: status error, survived False, and the same maximum as the suite's
+    jet = stability.case_by_name("jet")
+    plain = next(st for st in jet.setups if st.label == "sphcast, Adami wall")
+    sw2 = tmp_path / "crash.toml"
+    sw2.write_text(stability.sweep_toml([(jet, plain)], "ci", []))
+    out2 = tmp_path / "res2"
+    p = batch(sw2, "--out", out2, "--jobs", "1", "-q", timeout=600)
+    (row,) = read_summary(out2)
+    ref = stability.run_one(jet, plain, "ci", tmp_path / "suite", timeout=300)
+    assert ref["rc"] != 0 and not ref["survived"], ref["fails"]
+    assert row["status"] == "error" and row["survived"] == "False", row
+    assert float(row["ref_error"]) == pytest.approx(ref["drho_max"], rel=1e-12)
+    for word in ('"stability:nosuch"', "5"):
+        bad = tmp_path / "bad.toml"
+        bad.write_text('name = "x"\n[[group]]\ndeck = "inputs/stability/in.baffle"\n'
+                       f'metric = {word}\n')
+        p = batch(bad, "--list", timeout=60)
+        assert p.returncode != 0 and "unknown metric" in p.stderr, p.stderr

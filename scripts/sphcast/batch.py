@@ -170,7 +170,7 @@ def load_sweep(path: str | Path) -> tuple[str, str, list[Case]]:
         if not isinstance(label, str):
             raise SweepError(f"{where}: label must be a string, got {label!r}")
         metric = g.get("metric", METRIC_BY_DECK.get(Path(deck).name, "none"))
-        if metric_spec(metric) is None:
+        if not isinstance(metric, str) or metric_spec(metric) is None:
             raise SweepError(f"{where}: unknown metric '{metric}' (expected one of "
                              f"{', '.join(METRICS)}, or stability:CASE with CASE one of "
                              f"{', '.join(_stability_cases())})")
@@ -298,12 +298,15 @@ def _stability_metric(name: str):
 
     case = stability.case_by_name(name)
 
-    def score(lmp, rank0: bool) -> dict:
+    def score(lmp, rank0: bool, finished: bool = True) -> dict:
         if not rank0:
             return {}
+        import numpy as np
+
+        diag = Path("stability.diag")
+        rows = stability.read_diag(diag) if diag.exists() else np.zeros((0, len(stability.COLUMNS)))
         # adaptive: the step floor is checked; a fixed-step (stock) run meets it trivially
-        v = stability.judge(stability.read_diag(Path("stability.diag")), g=case.g,
-                            lref=case.lref, adaptive=True,
+        v = stability.judge(rows, g=case.g, lref=case.lref, adaptive=True, finished=finished,
                             progress_min=case.progress[0] if case.progress else None)
         keep = ("survived", "drho_max", "drho_bulk_max", "nover_max", "lost", "inside", "nout",
                 "energy_gain", "dt_min_ratio", "vmax", "progress", "t_first_fail")
@@ -560,6 +563,13 @@ def run_worker(case_dir: str | Path) -> int:
         m["status"] = "error"
         m["message"] = first.removeprefix("ERROR: ")
         m["message_detail"] = "\n".join(lines[1:])
+        if spec["metric"].startswith("stability:"):
+            # a run that fails is a verdict too (as in sphcast.stability: "run failed", and
+            # the maxima of the rows written before)
+            try:
+                m.update(score(lmp, rank0, finished=False))
+            except Exception as e2:
+                m["message_detail"] += f"\nscoring the diagnostics failed: {e2}"
     if lmp is not None:
         for key, fn in (("steps", lambda: int(lmp.get_thermo("step"))),
                         ("particles", lambda: int(lmp.get_natoms()))):

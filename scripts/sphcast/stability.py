@@ -504,7 +504,10 @@ def write_markdown(results: list[dict], path: Path, size: str, argv: list[str],
     widest = max(CASES, key=lambda c: len(c.setups))      # its order for the table's columns
     setups = [s.column for s in widest.setups]
     setups += [col for col in dict.fromkeys(column.values()) if col not in setups]
-    total = sum(r["wall_s"] for r in results)
+    # the minutes and the build are those of the run that wrote the report; rows kept from
+    # earlier runs (a partial rerun) have their own (stability.json, the findings)
+    total = meta.get("run_wall_s", sum(r["wall_s"] for r in results))
+    partial = meta.get("partial", any(a.startswith(("--setups", "--cases")) for a in argv))
     L = ["# Stability", "",
          "Made by `" + " ".join(["python -m sphcast.stability"] + argv) + "` (from the source tree; "
          f"{meta.get('date', time.strftime('%Y-%m-%d'))}, {meta.get('machine', _machine())}, "
@@ -513,7 +516,7 @@ def write_markdown(results: list[dict], path: Path, size: str, argv: list[str],
          + ("That run made the rows of the cases and setups it names; the other rows are "
             "earlier runs kept from the last report (`docs/stability.json` holds every run's "
             "command; the findings below say when each was made). "
-            if any(a.startswith(("--setups", "--cases")) for a in argv) else
+            if partial else
             "The numbers below and `docs/stability.json` come from that run. ")
          + "CI runs the same cases "
          "at lower resolution in `tests/test_stability.py` (`--size ci`).", "",
@@ -678,6 +681,7 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(a.out)
         out.mkdir(parents=True, exist_ok=True)
         all_res = results
+        partial = False
         jf = out / "stability.json"
         if set(names) != {c.name for c in CASES} or keep:
             # a partial rerun: keep the other runs of the same size from the last report
@@ -692,8 +696,10 @@ def main(argv: list[str] | None = None) -> int:
                     order = {(c.name, s.label): k for k, (c, s) in
                              enumerate((c, s) for c in CASES for s in c.setups)}
                     all_res.sort(key=lambda r: order.get((r["case"], r["setup"]), 1e9))
+                    partial = len(all_res) > len(results)
         data = {"size": a.size, "date": time.strftime("%Y-%m-%d"), "machine": _machine(),
-                "build": _build(), "argv": argv, "results": all_res}
+                "build": _build(), "argv": argv, "partial": partial,
+                "run_wall_s": sum(r["wall_s"] for r in results), "results": all_res}
         jf.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
         write_markdown(all_res, out / "stability.md", a.size, argv, data)
     return 0 if all(r["survived"] for r in results) else 1
