@@ -469,9 +469,10 @@ void FixSPHCastIntegrate::reinit_density()
     if (reinit_shepard) {
       // the Shepard mean of the densities around the particle, itself included: its
       // neighbours' force-time densities (those the pair style packed), its own of now
-      const double shep = (mi * w0 + s[0]) / (mi * w0 / rho[i] + s[5]);
+      const double vol = mi * w0 / rho[i] + s[5];    // the kernel's filled volume Gamma_i
+      const double shep = (mi * w0 + s[0]) / vol;
       if (reinit_shepard == 2) {
-        const double G = std::min(1.0, (mi * w0 / rho[i] + s[5]) / reinit_lat[type[i]]);
+        const double G = std::min(1.0, vol / reinit_lat[type[i]]);
         const double target =
             std::max(G * shep + (1.0 - G) * rho0[type[i]], reinit_floor * rho0[type[i]]);
         const double th = std::max(theta, 1.0 - G);

@@ -154,7 +154,7 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), tension(0), normals_auto(1), moving(0),
     normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
     comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
-    guard(0), guard_frac(0.0), guard_corners(0), guard_dx(0.0), nguard(0), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS), kgc(0), nsum(6), kgc_used(0), kgc_tried(0)
+    guard(0), guard_frac(0.0), guard_corners(0), guard_dx(0.0), nguard(0), guard_cols(7), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS), kgc(0), nsum(6), kgc_used(0), kgc_tried(0)
 {
   const std::string cmd = "Fix sphcast/wall";
   if (narg < 4) utils::missing_cmd_args(FLERR, "fix sphcast/wall", error);
@@ -231,7 +231,9 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
 
   nsum = kgc ? NSUM_KGC : 6;
   comm_forward = 4;
-  comm_reverse = std::max(GUARD_COLS, nsum);
+  // the guard's rows: 7 values, 12 with guard/corners (the concave record)
+  guard_cols = guard_corners ? GUARD_COLS : 7;
+  comm_reverse = std::max(guard_cols, nsum);
   vector_flag = 1;    // f_ID[1]: guard corrections so far; [2]: kgc's share of the updates
   size_vector = 2;
   extvector = 0;
@@ -608,9 +610,9 @@ void FixSPHCastWall::guard_step()
   if (atom->nmax > nmax_guard) {
     memory->destroy(guardbuf);
     nmax_guard = atom->nmax;
-    memory->create(guardbuf, nmax_guard, GUARD_COLS, "sphcast/wall:guard");
+    memory->create(guardbuf, nmax_guard, guard_cols, "sphcast/wall:guard");
     for (int j = 0; j < nmax_guard; j++)
-      for (int k = 0; k < GUARD_COLS; k++) guardbuf[j][k] = 0.0;
+      for (int k = 0; k < guard_cols; k++) guardbuf[j][k] = 0.0;
   }
   // per fluid particle (owned; ghosts too with newton, for the reverse communication): the
   // nearest surface wall particle within 0.75 dx (flag, squared distance, height s above its
@@ -630,9 +632,9 @@ void FixSPHCastWall::guard_step()
     const double *n = normal[b];
     const double sj = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
     double *gb = guardbuf[j];
-    const int fresh = gb[0] == 0.0 && gb[1] == 0.0 && gb[7] == 0.0;
+    const int fresh = gb[0] == 0.0 && gb[1] == 0.0 && (!guard_corners || gb[7] == 0.0);
     int touched = 0;
-    if (surf[b] == 2.0 && (gb[7] == 0.0 || sj < gb[8])) {
+    if (surf[b] == 2.0 && (gb[7] == 0.0 || sj < gb[8])) {    // surf is 2 only with corners
       // of the concave corners' surface wall particles within 1.25 dx, the one f is lowest
       // below (or least above)
       gb[7] = 1.0;
@@ -658,7 +660,7 @@ void FixSPHCastWall::guard_step()
   int cand = 0, anycand = 0;
   for (const int j : gtouched_)
     if ((guardbuf[j][0] != 0.0 && guardbuf[j][3] < smin) ||
-        (guardbuf[j][7] != 0.0 && guardbuf[j][8] < smin))
+        (guard_corners && guardbuf[j][7] != 0.0 && guardbuf[j][8] < smin))
       cand = 1;
   MPI_Allreduce(&cand, &anycand, 1, MPI_INT, MPI_MAX, world);
   if (anycand) {
@@ -682,7 +684,7 @@ void FixSPHCastWall::guard_step()
       if (!(mask[j] & fluidbit)) continue;
       const double *n = gb + 4;
       double sj = gb[3];
-      if (gb[7] != 0.0 && gb[8] < smin) {    // below a concave corner's plane: inside
+      if (guard_corners && gb[7] != 0.0 && gb[8] < smin) {    // below a corner's plane
         n = gb + 9;
         sj = gb[8];
       } else if (gb[0] == 0.0 || gb[1] > 0.0) {
@@ -706,7 +708,7 @@ void FixSPHCastWall::guard_step()
     if (all > 0) comm->forward_comm();
   }
   for (const int j : gtouched_)
-    for (int k = 0; k < GUARD_COLS; k++) guardbuf[j][k] = 0.0;
+    for (int k = 0; k < guard_cols; k++) guardbuf[j][k] = 0.0;
 }
 
 double FixSPHCastWall::compute_vector(int n)
@@ -1099,7 +1101,7 @@ int FixSPHCastWall::pack_reverse_comm(int n, int first, double *buf)
   int m = 0;
   if (rev_mode == REV_GUARD) {
     for (int i = first; i < first + n; i++)
-      for (int k = 0; k < GUARD_COLS; k++) buf[m++] = guardbuf[i][k];
+      for (int k = 0; k < guard_cols; k++) buf[m++] = guardbuf[i][k];
     return m;
   }
   for (int i = first; i < first + n; i++)
@@ -1111,13 +1113,16 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
   if (rev_mode == REV_GUARD) {    // the vetoes add up; the nearer wall particle wins
-    for (int i = 0; i < n; i++, m += GUARD_COLS) {
+    const bool corners = guard_corners != 0;    // rows of 12 values, else of 7
+    for (int i = 0; i < n; i++, m += guard_cols) {
       double *gb = guardbuf[list[i]];
       const double *bb = buf + m;
-      if (bb[0] == 0.0 && bb[1] == 0.0 && bb[7] == 0.0) continue;    // nothing near it there
-      if (gb[0] == 0.0 && gb[1] == 0.0 && gb[7] == 0.0) gtouched_.push_back(list[i]);
+      if (bb[0] == 0.0 && bb[1] == 0.0 && !(corners && bb[7] != 0.0))
+        continue;    // nothing near it there
+      if (gb[0] == 0.0 && gb[1] == 0.0 && !(corners && gb[7] != 0.0))
+        gtouched_.push_back(list[i]);
       gb[1] += bb[1];
-      if (bb[7] != 0.0 && (gb[7] == 0.0 || bb[8] < gb[8]))    // the most violated wins
+      if (corners && bb[7] != 0.0 && (gb[7] == 0.0 || bb[8] < gb[8]))    // most violated wins
         for (int k = 7; k < GUARD_COLS; k++) gb[k] = bb[k];
       if (bb[0] == 0.0 || (gb[0] != 0.0 && gb[2] <= bb[2])) continue;
       gb[0] = 1.0;
@@ -1132,7 +1137,7 @@ void FixSPHCastWall::unpack_reverse_comm(int n, int *list, double *buf)
 double FixSPHCastWall::memory_usage()
 {
   return (double) atom->nmax * 4 * sizeof(double) + (double) nmax_step * 9 * sizeof(double) +
-      (double) nmax_guard * GUARD_COLS * sizeof(double) +
+      (double) nmax_guard * guard_cols * sizeof(double) +
       (double) (pw_.capacity() + pf_.capacity() + needed_.capacity() + active_.capacity() +
                 fneeded_.capacity() + pidx_.capacity() + widx_.capacity() +
                 wstart_.capacity() + wfl_.capacity() + fidx_.capacity() + gw_.capacity() +

@@ -90,6 +90,7 @@ class FixSPHCastWall : public Fix {
   // have it above their plane, [2..6] r2, s, n of the nearest, [7] a concave-corner surface
   // wall particle within 1.25 dx, [8..11] s and n of the one it is lowest below
   static constexpr int GUARD_COLS = 12;
+  int guard_cols;         // the columns in use: GUARD_COLS with guard/corners, else 7
   double **guardbuf;
   int nmax_guard;
   int rev_mode;
