@@ -201,11 +201,16 @@ def case_by_name(name: str) -> Case:
     raise KeyError(f"no stability case {name!r}: {', '.join(c.name for c in CASES)}")
 
 
-def run_vars(case: Case, setup: Setup, size: str) -> dict:
+def case_vars(case: Case, setup: Setup, size: str) -> dict:
+    """The deck variables of a run, as typed in CASES (the case's, its size's, the setup's)."""
     v = {**case.vars, **case.sizes[size], **setup.vars}
     for k in _STOCK_DROP.get(setup.deck, ()):
         v.pop(k, None)
-    return {k: str(x) for k, x in v.items()}
+    return v
+
+
+def run_vars(case: Case, setup: Setup, size: str) -> dict:
+    return {k: str(x) for k, x in case_vars(case, setup, size).items()}
 
 
 def diag_deck() -> Path:
@@ -615,9 +620,7 @@ def sweep_toml(runs: list[tuple[Case, Setup]], size: str, argv: list[str]) -> st
         if c.np > 1:
             left.append(c.name)
             continue
-        v = {**c.vars, **c.sizes[size], **st.vars}
-        for k in _STOCK_DROP.get(st.deck, ()):
-            v.pop(k, None)
+        v = case_vars(c, st, size)
         L += ["[[group]]", f"label = {_toml_value(c.name + ': ' + st.label)}",
               f"deck = {_toml_value('inputs/' + st.deck)}",
               f'metric = "stability:{c.name}"',
