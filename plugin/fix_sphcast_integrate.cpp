@@ -1,7 +1,7 @@
 /* ----------------------------------------------------------------------
    sphcast: fix sphcast/integrate
 
-   Leap-frog in kick-drift-kick form (Song et al. 2019, eqs. 4-5; model.md section 3):
+   Leap-frog in kick-drift-kick form (Song et al. 2019, eqs. 4-5; docs/model.md, time integration):
      v(t+dt/2)   = v(t)   + dt/2 a(t)             rho(t+dt/2) = rho(t) + dt/2 drho(t)
      x(t+dt)     = x(t)   + dt v(t+dt/2)
      forces at t+dt with the predictors   vest = v(t) + dt a(t),  rho* = rho(t) + dt drho(t)

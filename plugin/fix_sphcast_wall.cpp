@@ -1,7 +1,7 @@
 /* ----------------------------------------------------------------------
    sphcast: fix sphcast/wall
 
-   Dummy-particle wall of Song et al. (2019) section 1.4 (model.md section 4). Every step,
+   Dummy-particle wall of Song et al. (2019) section 1.4 (docs/model.md, the wall). Every step,
    before the forces, each wall particle b with fluid neighbours j gets
      P_b = sum_j V_j [P_j + rho_j (g - a_b).(x_b - x_j)] W_bj / sum_j V_j W_bj   (eq. 8)
    (Shepard-normalised; Taylor term after Adami, Hu & Adams 2012, eq. 27) and

@@ -1,7 +1,7 @@
 /* -*- c++ -*- ----------------------------------------------------------
    sphcast: the fluid model's pieces, header-only, no LAMMPS includes.
-   Equation numbers refer to Song et al., Foundry Technology 40(3):249 (2019), as restated
-   in shared/paper/model.md.
+   Equation numbers refer to Song et al., Foundry Technology 40(3):249 (2019), as stated
+   in docs/model.md (with the deviations from the paper).
 ------------------------------------------------------------------------- */
 
 #ifndef SPHCAST_PHYSICS_H
@@ -92,7 +92,7 @@ struct NoViscosity {
   }
 };
 
-/* Symmetric pressure term of eq. 2 (sign corrected, see model.md):
+/* Symmetric pressure term of eq. 2 (sign corrected, see docs/model.md):
      dv_i/dt += - m_j (P_i + P_j)/(rho_i rho_j) grad_i W_ij
    Returns the scalar factor multiplying x_ij (without m_j). */
 inline double pressure_factor(const PairGeom &g, double Pi, double Pj, double irhoi_irhoj)
@@ -293,7 +293,7 @@ struct NoWall {
 /* The paper's wall (Song et al. 2019, eqs. 6-7): momentum only along n and only while
    repulsive (P_f + P_b > 0), a free-slip wall with no viscous term (of either viscosity
    policy). Continuity (eq. 6, whose printed condition is garbled): with approach the literal
-   one-sided reading of model.md, m_b v_fb . grad W only while v_fb . n < 0; otherwise
+   one-sided reading of the paper's wall, m_b v_fb . grad W only while v_fb . n < 0; otherwise
    (default) the normal reading m_b (v_fb . n)(n . grad W): sliding along the wall changes
    nothing, approaching raises the density, receding lowers it. The one-sided form ratchets
    the density up near a wall at rest (docs/validation.md). */

@@ -243,7 +243,7 @@ def test_head_pour_rate_mass_and_fill_time(head_run):
 
 
 def test_head_pour_surface_flattens_at_t4(head_run):
-    """The paper's t3 and t4 (model.md section 5) with the falling head: at t3 (45 % of the
+    """The paper's t3 and t4 (the paper's section 2; docs/model.md) with the falling head: at t3 (45 % of the
     plate) the surface is higher in the middle than at the sides, and at t4 (80 %) it is
     flatter than at t3. The mound over the gate is about the gate jet's stagnation head
     v^2/2g (docs/casting.md), and v falls with the rate: Q(80 %)^2 / Q(45 %)^2 = 0.77 by the

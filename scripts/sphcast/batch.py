@@ -52,7 +52,8 @@ class SweepError(Exception):
 @dataclass
 class Case:
     deck: str                 # as written in the sweep file, normalised (the case's identity)
-    deck_path: str            # absolute path of the deck
+    deck_path: str            # path of the deck (absolute in memory; case.json stores it
+                              # relative to the case folder, so a results folder moves)
     vars: dict[str, str]      # -var NAME VALUE, all values as LAMMPS sees them
     group: str = ""
     metric: str = "none"
@@ -543,7 +544,7 @@ def run_worker(case_dir: str | Path) -> int:
                 write_atomic(af, f"{attempt}\n")
                 m["attempt"] = attempt
         t0 = time.perf_counter()
-        lmp.file(spec["deck_path"])
+        lmp.file(str((case_dir / spec["deck_path"]).resolve()))
         if after is not None:
             after(lmp)
         wall = time.perf_counter() - t0
@@ -745,7 +746,9 @@ def _prepare(case_dir: Path, c: Case) -> None:
             else:
                 p.unlink()
     case_dir.mkdir(parents=True, exist_ok=True)
-    write_atomic(case_dir / "case.json", json.dumps(c.spec(), indent=1) + "\n")
+    spec = c.spec()
+    spec["deck_path"] = os.path.relpath(c.deck_path, case_dir.resolve())
+    write_atomic(case_dir / "case.json", json.dumps(spec, indent=1) + "\n")
 
 
 def _tail(path: Path, n: int = 20) -> list[str]:

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from . import lammps as make_lammps
+from .io import public_path
 
 ROOT = Path(__file__).resolve().parents[2]  # the source tree when run from it
 
@@ -191,9 +192,9 @@ def effects(a) -> int:
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared with other work), measured "
         f"{time.strftime('%Y-%m-%d %H:%M')}.",
-        "Builds: " + ", ".join(f"{b} = `{d}`" for b, d in builds) + ".",
+        "Builds: " + ", ".join(f"{b} = `{public_path(d)}`" for b, d in builds) + ".",
         "",
-        f"Made by: `python -m sphcast.bench --effects --builds {a.builds or ''} --n {a.n} "
+        f"Made by: `python -m sphcast.bench --effects --builds {','.join(f'{b}={public_path(d)}' for b, d in builds) if a.builds else ''} --n {a.n} "
         f"--repeat {a.repeat} --steps {a.steps}"
         + (f" --variants {a.variants} --section {a.section}" if a.variants else "") + "`.",
         f"<!-- /{a.section} -->",

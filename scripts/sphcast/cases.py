@@ -66,19 +66,21 @@ def taylor_green(style: str = "sphcast", N: int = 100, tend: float = 1.0, chunk:
 
 def martin_moyce_front(which: str = "front") -> np.ndarray:
     """Martin & Moyce (1952) n^2 = 2: the surge front (columns T, Z) or, with
-    which="height", the residual column height (tau = t sqrt(g/a), H = h/(2a), Table 6)."""
-    from pathlib import Path
+    which="height", the residual column height (tau = t sqrt(g/a), H = h/(2a), Table 6).
+    The tables ship with the package (``sphcast/data/reference/dambreak/``, provenance in
+    each file's header and in the folder's README.md)."""
+    return _read_csv(reference_file("dambreak", f"martin_moyce_1952_n2eq2_a2.25in_{which}.csv"))
 
-    name = f"martin_moyce_1952_n2eq2_a2.25in_{which}.csv"
-    cands = []
-    here = Path(__file__).resolve()
-    for base in (Path.cwd(), *here.parents):
-        cands.append(base / "shared" / "reference" / "dambreak" / name)
-        cands.append(base.parent / "shared" / "reference" / "dambreak" / name)
-    for c in cands:
-        if c.exists():
-            return _read_csv(c)
-    raise FileNotFoundError(f"shared/reference/dambreak/{name}")
+
+def reference_file(*parts: str):
+    """A reference data file shipped in the package (``sphcast/data/reference/...``), read
+    through importlib.resources; FileNotFoundError naming it when there is none."""
+    from importlib import resources
+
+    f = resources.files("sphcast").joinpath("data", "reference", *parts)
+    if not f.is_file():
+        raise FileNotFoundError(f"sphcast/data/reference/{'/'.join(parts)}: not in the package")
+    return f
 
 
 def height_errors(T_aligned: np.ndarray, H: np.ndarray, ref: np.ndarray) -> dict:
@@ -96,7 +98,7 @@ def height_errors(T_aligned: np.ndarray, H: np.ndarray, ref: np.ndarray) -> dict
 
 def _read_csv(path) -> np.ndarray:
     rows = []
-    for line in open(path):
+    for line in path.read_text().splitlines():
         line = line.strip()
         if not line or line.startswith("#") or line[0].isalpha():
             continue

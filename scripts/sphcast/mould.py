@@ -39,7 +39,7 @@ import numpy as np
 MAX_SITES = 10_000_000
 #: A site this close to the surface (in units of dx) counts as on the surface.
 ON_SURFACE = 1e-6
-#: Default density (kg/m^3): the paper's aluminium (model.md section 5).
+#: Default density (kg/m^3): the paper's aluminium (the paper's section 2; docs/model.md).
 RHO0_DEFAULT = 2371.0
 #: Default box margin beyond the outermost particle, in units of dx.
 MARGIN_DEFAULT = 3.0

@@ -1,7 +1,7 @@
-"""The bottom-gated vertical plate of the paper (``shared/paper/model.md`` sections 5-6).
+"""The bottom-gated vertical plate of the paper (docs/model.md; the paper's sections 5-6).
 
 The paper's figure with the exact dimensions is not in its text; this module builds the
-reconstruction suggested in ``model.md`` section 6 from NAMED dimensions, so that every
+reconstruction stated in docs/model.md ("The paper's plate") from NAMED dimensions, so that every
 number of the geometry is written down once (here) and documented in
 ``inputs/casting/plate/README.md``.
 
@@ -31,18 +31,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Named dimensions in mm (model.md section 6; the choices not given there are marked).
+#: Named dimensions in mm (docs/model.md, "The paper's plate"; the choices not given there are marked).
 DEFAULTS: dict[str, float] = {
-    "plate_width": 100.0,      # x, model.md s6
-    "plate_height": 40.0,      # z, model.md s6
-    "plate_thickness": 6.0,    # y, model.md s5-6 (wall thickness about 6 mm)
-    "gate_width": 8.0,         # x, model.md s6
-    "gate_thickness": 6.0,     # y, model.md s6
+    "plate_width": 100.0,      # x, reconstruction
+    "plate_height": 40.0,      # z, reconstruction
+    "plate_thickness": 6.0,    # y, the paper ("wall thickness about 6 mm")
+    "gate_width": 8.0,         # x, reconstruction
+    "gate_thickness": 6.0,     # y, reconstruction
     "gate_height": 4.0,        # z, chosen: runner top to plate bottom
-    "runner_height": 8.0,      # z, model.md s6
-    "runner_thickness": 6.0,   # y, model.md s6
-    "sprue_width": 10.0,       # x, model.md s6
-    "sprue_depth": 10.0,       # y, model.md s6
+    "runner_height": 8.0,      # z, reconstruction
+    "runner_thickness": 6.0,   # y, reconstruction
+    "sprue_width": 10.0,       # x, reconstruction
+    "sprue_depth": 10.0,       # y, reconstruction
     "sprue_height": 90.0,      # z, chosen: its top 38 mm above the plate top (the head)
     "sprue_gap": 6.0,          # x, chosen: mould between the plate's right edge and the sprue
 }

@@ -5,8 +5,8 @@
 Runs ``sphcast.cases.dambreak`` (inputs/dambreak/in.dambreak, the deck's defaults: Adami wall,
 ``tension yes``) at each a/dx, keeps each run's front history Z(T) in ``--cache`` (a run
 already there is not repeated) and scores the front three ways against Martin & Moyce n^2 = 2
-(``../shared/reference/dambreak/``, whose README says: "align a simulation's clock the same
-way or compare the slope of Z(T)"):
+(``sphcast/data/reference/dambreak/``, shipped in the package: M&M pinned their clock at
+T = 1.19, Z = 1.44; align a simulation's clock the same way or compare the slope of Z(T)):
 
 * **aligned**: M&M's own clock, T = 1.19 at Z = 1.44, mean and max |dT|/T over the measured
   points from Z = 1.44 on (issue 3's measure; ``cases.front_errors``);
@@ -158,7 +158,10 @@ def main(argv=None) -> int:
     print(table(rows))
     if a.write:
         md = Path(a.write)
-        cmd = "python -m sphcast.refine " + " ".join(argv if argv is not None else sys.argv[1:])
+        from .io import public_argv
+
+        cmd = "python -m sphcast.refine " + " ".join(
+            public_argv(argv if argv is not None else sys.argv[1:]))
         figure(rows, md.parent / "figures" / "dambreak_refine.png", cmd)
         text = md.read_text()
         start, end = "<!-- refine-table -->", "<!-- /refine-table -->"

@@ -633,7 +633,10 @@ def sweep_toml(runs: list[tuple[Case, Setup]], size: str, argv: list[str]) -> st
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .io import public_argv
+
     argv = list(sys.argv[1:] if argv is None else argv)
+    shown = public_argv(argv)   # what the report says of the command line
     ap = argparse.ArgumentParser(prog="python -m sphcast.stability", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", default="full", choices=["full", "ci"])
@@ -666,7 +669,7 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             runs.append((c, s))
     if a.sweep:
-        Path(a.sweep).write_text(sweep_toml(runs, a.size, argv))
+        Path(a.sweep).write_text(sweep_toml(runs, a.size, shown))
         return 0
     if a.list:
         for c, s in runs:
@@ -701,10 +704,10 @@ def main(argv: list[str] | None = None) -> int:
                     all_res.sort(key=lambda r: order.get((r["case"], r["setup"]), 1e9))
                     partial = len(all_res) > len(results)
         data = {"size": a.size, "date": time.strftime("%Y-%m-%d"), "machine": _machine(),
-                "build": _build(), "argv": argv, "partial": partial,
+                "build": _build(), "argv": shown, "partial": partial,
                 "run_wall_s": sum(r["wall_s"] for r in results), "results": all_res}
         jf.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
-        write_markdown(all_res, out / "stability.md", a.size, argv, data)
+        write_markdown(all_res, out / "stability.md", a.size, shown, data)
     return 0 if all(r["survived"] for r in results) else 1
 
 
