@@ -222,45 +222,23 @@ def _step_of(path: Path) -> int:
 
 
 def read_frames(out: Path):
-    """The metal dump frames in time order: a list of dicts (step, time, id, x (n,3),
-    v (n,3)), read with MDAnalysis' LAMMPS dump reader (one file per frame: the number of
-    atoms grows)."""
-    import warnings
-
-    import MDAnalysis as mda
+    """The metal dump frames in time order: a list of dicts (step, file, id, x (n,3),
+    v (n,3), and every other dumped column by its name), read by sphcast.io.read_dump (one
+    file per frame: the number of atoms grows). Empty frames are left out."""
+    from .io import read_dump
 
     files = sorted(out.glob("metal.*.dump"), key=_step_of)
     frames = []
     for f in files:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            if _natoms(f) == 0:
-                continue
-            u = mda.Universe(str(f), format="LAMMPSDUMP", lammps_coordinate_convention="unscaled")
-            ts = u.trajectory[0]
-        # MDAnalysis moves the box origin to 0 (positions - box lo); the units pass through
-        x = np.array(ts.positions, dtype=float) + _box_lo(f)
-        v = np.array(ts.velocities, dtype=float) if ts.has_velocities else np.zeros_like(x)
-        frames.append({"step": _step_of(f), "file": f, "id": np.array(u.atoms.ids), "x": x,
-                       "v": v})
+        d = read_dump(f)
+        if d["natoms"] == 0:
+            continue
+        d["file"] = f
+        d["x"] = np.stack([d["x"], d["y"], d["z"]], axis=1)
+        d["v"] = (np.stack([d["vx"], d["vy"], d["vz"]], axis=1) if "vx" in d
+                  else np.zeros_like(d["x"]))
+        frames.append(d)
     return frames
-
-
-def _box_lo(f: Path) -> np.ndarray:
-    """The lower box bounds of a dump frame (MDAnalysis reports positions from them)."""
-    with open(f) as fh:
-        for line in fh:
-            if line.startswith("ITEM: BOX BOUNDS"):
-                return np.array([float(next(fh).split()[0]) for _ in range(3)])
-    return np.zeros(3)
-
-
-def _natoms(f: Path) -> int:
-    with open(f) as fh:
-        for line in fh:
-            if line.startswith("ITEM: NUMBER OF ATOMS"):
-                return int(next(fh))
-    return 0
 
 
 def read_fill(out: Path) -> np.ndarray:
@@ -288,27 +266,21 @@ def frame_times(out: Path, frames) -> np.ndarray:
 
 
 def _step_time_table(out: Path) -> np.ndarray:
-    """(step, time) from the thermo lines of the log."""
-    rows = []
-    cols = None
+    """(step, time) from the thermo lines of the log, one time per step (the last one
+    logged: a resumed run logs again the steps after its restart file)."""
+    from .io import read_thermo
+
     log = out / "log.lammps"
-    for line in log.read_text(errors="replace").splitlines():
-        w = line.split()
-        if w and w[0] == "Step" and "Time" in w:
-            cols = {n: k for k, n in enumerate(w)}
-        elif cols and len(w) == len(cols) and w[0].isdigit():
-            try:
-                rows.append((float(w[0]), float(w[cols["Time"]])))
-            except ValueError:
-                pass
-        elif w and w[0] == "Loop":
-            cols = None
+    rows = {}
+    for cols, block in read_thermo(log):
+        if "Time" not in cols:
+            continue
+        k = cols.index("Time")
+        for r in block:
+            rows[r[0]] = r[k]
     if not rows:
         raise FillError(f"{log}: no thermo output")
-    # one time per step, the last one logged (a resumed run logs again the steps after its
-    # restart file)
-    a = np.array(sorted(dict(rows).items()))
-    return a
+    return np.array(sorted(rows.items()))
 
 
 def read_arrival(out: Path) -> np.ndarray:
@@ -634,13 +606,21 @@ def make_pictures(out: Path, dx: float, q: float | None = None, hb: float | None
 
 def add_parser(sub) -> None:
     p = sub.add_parser("fill", help="run a casting fill case with a progress bar and pictures",
-                       description="Run a casting deck (a case folder's in.* file) and make "
-                       "the fill-sequence strip, the fill curve and the last-to-fill map.")
-    p.add_argument("case", help="case folder (e.g. inputs/casting/plate) or deck file")
+                       description="Run a casting case (CASE.toml, or a folder holding "
+                       "case.toml: any mould from its STL, docs/casting.md) or a casting deck "
+                       "(a deck file, or a folder with one in.* deck and no case.toml), and "
+                       "make the fill pictures and summary.")
+    p.add_argument("case", help="case file or folder (e.g. inputs/casting/plate), or a deck "
+                   "file (e.g. inputs/casting/plate/in.plate)")
     p.add_argument("-o", "--out", help="output folder (default: <case>_out, e.g. plate_out)")
     p.add_argument("-var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"),
                    help="a deck variable (e.g. -var dx 0.001)")
-    p.add_argument("--np", type=int, default=1, help="MPI ranks (mpirun -np N; default 1)")
+    p.add_argument("--np", type=int, default=None,
+                   help="MPI ranks (mpirun -np N; default: the case's [run] np, a deck's 1)")
+    p.add_argument("--dx", default="",
+                   help="case files: the particle spacing (m) instead of [run] dx; a comma "
+                        "list (e.g. 0.003,0.002,0.0015) runs the case at each and compares "
+                        "the answers (OUT/dx_<mm>/, OUT/resolution.md)")
     p.add_argument("--no-pictures", action="store_true", help="run only")
     p.add_argument("--pictures-only", action="store_true",
                    help="only remake the pictures of an existing output folder")
@@ -650,7 +630,27 @@ def add_parser(sub) -> None:
                         "restart file (restart.a / restart.b); give the same -var values")
 
 
+def is_case_file(case: str | Path) -> bool:
+    """A case file (CASE.toml) or a folder holding case.toml: run by sphcast.casting."""
+    p = Path(case)
+    if not p.exists() and not p.is_absolute():
+        from . import _HERE
+
+        alt = _HERE / "inputs" / Path(*p.parts[1:]) if p.parts and p.parts[0] == "inputs" else p
+        p = alt if alt.exists() else p
+    return (p.is_file() and p.suffix == ".toml") or (p.is_dir() and (p / "case.toml").is_file())
+
+
 def main(args) -> int:
+    if is_case_file(args.case):
+        from .casting.run import main_case
+
+        return main_case(args)
+    if args.dx:
+        print("sphcast fill: error: --dx is for case files (CASE.toml); a deck takes "
+              "-var dx VALUE", file=sys.stderr)
+        return 1
+    args.np = 1 if args.np is None else args.np
     try:
         deck = find_deck(args.case)
         name = deck.name[3:] if deck.name.startswith("in.") else deck.stem

@@ -69,6 +69,14 @@ class Mould:
     inverted: bool = False        # the mesh was inside-out and was flipped
     boxes: list = field(default_factory=list)   # cavity cells merged into (lo, hi) boxes
     n_opened: int = 0             # wall sites removed by --open boxes
+    interior_ijk: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), int))
+    #                               lattice indices of the interior sites (fluid capacity):
+    #                               site (i, j, k) at origin + ((i, j, k) + 0.5) dx
+
+    @property
+    def interior(self) -> np.ndarray:
+        """Positions of the interior lattice sites (the fluid capacity)."""
+        return self.origin + (self.interior_ijk + 0.5) * self.dx
 
     @property
     def n_wall(self) -> int:
@@ -178,8 +186,11 @@ def merge_boxes(cells: np.ndarray) -> list[tuple[tuple[int, int, int], tuple[int
 
 def build_mould(mesh, dx: float, layers: int = 3,
                 fluid_box: tuple[float, float, float, float, float, float] | None = None,
-                align: str = "min", open_boxes=()) -> Mould:
-    """Wall (and fluid) particles on the dx lattice for the closed cavity ``mesh``."""
+                align: str = "min", open_boxes=(), open_masks=()) -> Mould:
+    """Wall (and fluid) particles on the dx lattice for the closed cavity ``mesh``.
+    ``open_boxes`` (xlo xhi ylo yhi zlo zhi) and ``open_masks`` (callables taking the site
+    positions (n, 3) and returning a bool mask) remove wall sites: an opening such as an
+    inlet."""
     import trimesh
     from scipy import ndimage
 
@@ -244,6 +255,10 @@ def build_mould(mesh, dx: float, layers: int = 3,
         inbox = np.all((xs >= b[:, 0]) & (xs <= b[:, 1]), axis=1)
         n_opened += int(np.count_nonzero(wall & inbox))
         wall &= ~inbox
+    for mask in open_masks or ():
+        inbox = np.asarray(mask(xs), bool)
+        n_opened += int(np.count_nonzero(wall & inbox))
+        wall &= ~inbox
 
     # normals into the cavity, in the query arrays' order
     qpos = np.full(len(pts), -1, dtype=np.int64)
@@ -282,7 +297,8 @@ def build_mould(mesh, dx: float, layers: int = 3,
     return Mould(dx=float(dx), layers=layers, x=x, type=typ, normal=normal,
                  cavity_volume=float(mesh.volume), n_capacity=int(fluid_ok.sum()),
                  n_on_surface=int(np.count_nonzero(on_surface & wall)), origin=origin,
-                 inverted=inverted, boxes=boxes, n_opened=n_opened)
+                 inverted=inverted, boxes=boxes, n_opened=n_opened,
+                 interior_ijk=grid[fluid_ok].astype(np.int64))
 
 
 #: The cavity region reaches this many dx beyond the cells: up to the first wall layer.
@@ -300,12 +316,20 @@ def write_region(path: str | Path, mould: Mould, name: str = "cavity",
         raise MouldError(f"--region-pad must not be negative (got {pad!r})")
     if not mould.boxes:
         raise MouldError("no interior lattice sites: the cavity region would be empty")
-    lines = [f"# sphcast mould: cavity as {len(mould.boxes)} boxes of dx = {mould.dx:.9g} cells",
-             f"# ({mould.n_capacity} cells, volume {mould.n_capacity * mould.dx**3:.9g}), "
-             f"each grown by {pad:g} dx"]
+    write_box_region(path, mould.boxes, mould.dx, name, pad,
+                     f"# sphcast mould: cavity as {len(mould.boxes)} boxes of dx = "
+                     f"{mould.dx:.9g} cells\n# ({mould.n_capacity} cells, volume "
+                     f"{mould.n_capacity * mould.dx**3:.9g}), each grown by {pad:g} dx")
+
+
+def write_box_region(path: str | Path, boxes, dx: float, name: str, pad: float,
+                     comment: str) -> None:
+    """A LAMMPS include file defining region NAME as the union of ``boxes`` ((lo, hi)
+    pairs), each grown by ``pad*dx``."""
+    lines = comment.splitlines()
     names = []
-    g = pad * mould.dx
-    boxes = [(np.asarray(lo) - g, np.asarray(hi) + g) for lo, hi in mould.boxes]
+    g = pad * dx
+    boxes = [(np.asarray(lo) - g, np.asarray(hi) + g) for lo, hi in boxes]
     for k, (lo, hi) in enumerate(boxes):
         nm = f"{name}_{k + 1}"
         names.append(nm)
