@@ -26,13 +26,15 @@ Q = 1.6e-5
 RHO0 = 2371.0
 
 
-def sphcast_fill(out, *args, timeout=2400, check=True):
-    """`sphcast fill inputs/casting/plate -o OUT --quiet ARGS...` in a subprocess (the venv's
-    bin on PATH, for mpirun and lmp); the completed process."""
+DECK = ROOT / "inputs" / "casting" / "plate" / "in.plate"
+
+
+def sphcast_fill(out, *args, case=DECK, timeout=2400, check=True):
+    """`sphcast fill CASE -o OUT --quiet ARGS...` in a subprocess (the venv's bin on PATH,
+    for mpirun and lmp; CASE the plate's deck unless given); the completed process."""
     env = dict(os.environ)
     env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
-    cmd = [sys.executable, "-m", "sphcast", "fill", str(ROOT / "inputs" / "casting" / "plate"),
-           "-o", str(out), "--quiet", *args]
+    cmd = [sys.executable, "-m", "sphcast", "fill", str(case), "-o", str(out), "--quiet", *args]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=timeout)
     if check:
         assert p.returncode == 0, p.stderr[-3000:]
@@ -41,15 +43,26 @@ def sphcast_fill(out, *args, timeout=2400, check=True):
 
 @pytest.fixture(scope="module")
 def plate_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("plate") / "plate_out"
-    p = sphcast_fill(out, "--np", "2", "-var", "dump", "0.02")
-    return out, json.loads((out / "summary.json").read_text()), fillmod.read_fill(out), p.stderr
+    """The main job, the plate's case.toml (dumps every 0.02 s for the mound statistics),
+    on 2 ranks; ``s`` is sphcast.fill's plate analysis of its output, ``case`` the case
+    path's own summary.json."""
+    d = tmp_path_factory.mktemp("plate")
+    text = (ROOT / "inputs" / "casting" / "plate" / "case.toml").read_text()
+    stl = (ROOT / "inputs" / "casting" / "plate" / "plate.stl").as_posix()
+    text = text.replace('stl = "plate.stl"', f'stl = "{stl}"').replace("[run]", "[run]\ndump = 0.02")
+    (d / "case.toml").write_text(text)
+    out = d / "plate_out"
+    p = sphcast_fill(out, "--np", "2", case=d / "case.toml")
+    s = fillmod.analyse(out, DX, Q)
+    s["case"] = json.loads((out / "summary.json").read_text())
+    return out, s, fillmod.read_fill(out), p.stderr
 
 
 def test_outputs_exist(plate_run):
     out, s, _, err = plate_run
     for f in ("log.lammps", "fill.txt", "wall.arrival", "fill_sequence.png", "fill_curve.png",
-              "mound.png", "last_to_fill.png", "summary.json", "data.plate", "cavity.region"):
+              "last_to_fill.png", "risk.png", "report.md", "summary.json", "data.mould",
+              "cavity.region", "casting.region", "in.casting", "paraview/metal.pvd"):
         assert (out / f).exists(), f
     assert "2 by 1 by 1 MPI processor grid" in (out / "log.lammps").read_text() or \
         "1 by 2 by 1" in (out / "log.lammps").read_text() or \
@@ -64,13 +77,13 @@ def test_nothing_leaks(plate_run):
     """No metal leaves the mould, and none goes deeper than the first wall layer. Measured:
     at most one particle at a time slips into the first layer (past the plane of its
     centres, dx/2 outside the cavity) and comes back; with reinit this happens in a few of
-    the 118 frames (docs/casting.md). Allowed here: 2 at a time, 0 at the end."""
+    the 118 frames (docs/plate_deck.md). Allowed here: 2 at a time, 0 at the end."""
     out, s, fill, _ = plate_run
     assert s["max_outside"] <= 2
     assert fill[-1, 5] == 0
     # no atom lost: final atom count = wall particles + injected (the pour is over, so the
     # inlet's buffer has joined the metal: it makes no layers beyond the volume)
-    nwall = int(next(l.split()[0] for l in (out / "data.plate").read_text().splitlines()
+    nwall = int(next(l.split()[0] for l in (out / "data.mould").read_text().splitlines()
                      if l.endswith(" atoms")))
     m = RHO0 * DX**3
     assert fill[-1, 7] == nwall + round(fill[-1, 6] / m)
@@ -109,6 +122,32 @@ def test_injected_mass_is_rho0_q_t(plate_run):
     assert abs(s["fill_time_99"] / (v / Q) - 1.0) < 0.05
 
 
+def test_case_file_gives_the_decks_answers(plate_run):
+    """The plate through case.toml against in.plate: the same mould (the data file byte for
+    byte, as the deck's `sphcast mould ... --open` makes it) and the deck's answers of
+    docs/plate_summary.json (made by the deck, dx = 2 mm, 2 ranks) within the noise: the
+    cavity 99 % full within 1 %, the same injected mass, nothing outside at the end."""
+    out, s, fill, _ = plate_run
+    ref = json.loads((ROOT / "docs" / "plate_summary.json").read_text())
+    assert abs(s["fill_time_99"] / ref["fill_time_99"] - 1.0) < 0.01, (s["fill_time_99"],
+                                                                      ref["fill_time_99"])
+    assert s["mass_injected"] == pytest.approx(ref["mass_injected"], rel=1e-4)
+    assert fill[-1, 5] == 0 and s["case"]["final_outside"] == 0
+    deck_data = out.parent / "deck.data"
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    subprocess.run([sys.executable, "-m", "sphcast", "mould", str(DECK.parent / "plate.stl"),
+                    "--dx", str(DX), "--layers", "3", "-o", str(deck_data), "--open", "0.106",
+                    "0.116", "-0.002", "0.008", "0.090", "1"], check=True, env=env,
+                   capture_output=True)
+    assert deck_data.read_bytes() == (out / "data.mould").read_bytes()
+    # the casting answers: the plate's last-filled place is in the plate (not the sprue)
+    c = s["case"]
+    x, y, z = c["last_filled_location"]["position"]
+    assert 0 <= x <= 0.1 and 0.012 <= z <= 0.052
+    assert c["casting_sites_never_filled"] == 0 and 0 < c["risk_volume_fraction"] < 1
+
+
 def test_surface_higher_in_the_middle(plate_run):
     _, s, _, _ = plate_run
     t3 = s["instants"][2]
@@ -116,7 +155,7 @@ def test_surface_higher_in_the_middle(plate_run):
     # t3: metal still enters in the middle: the middle is higher, by more than half a
     # particle (measured: 1.9-2.7 mm with buffer and reinit, 2.3 mm with the buffer alone,
     # 4.5 mm with neither). The flattening at t4 is not checked: at dx = 2 mm the t4 - t3
-    # difference (+0.4 and -1.1 mm in two runs) is below one particle (docs/casting.md).
+    # difference (+0.4 and -1.1 mm in two runs) is below one particle (docs/plate_deck.md).
     assert t3["middle_minus_sides"] > 0.5 * DX, t3
 
 
@@ -125,7 +164,7 @@ def test_fill_time_is_v_over_q(plate_run):
     disordered packing leaves about 1 % of sites farther from any particle, and the sprue's
     top layer is the meniscus). That time is V/Q within 5 %. A foam fails here: without
     fix sphcast/integrate's reinit the metal held 0.85 particles per site, took up 97.8 %
-    of the sites at 2.05 s (0.91 V/Q), and the sprue overflowed (docs/casting.md)."""
+    of the sites at 2.05 s (0.91 V/Q), and the sprue overflowed (docs/plate_deck.md)."""
     _, s, _, _ = plate_run
     oc = s["occupied_curve"]
     t, occ = np.array(oc["time"]), np.array(oc["occupied"])
@@ -141,7 +180,7 @@ def test_metal_packs_at_the_lattice_density(plate_run):
     """At the end the metal holds one particle per lattice site: in the plate and in the
     runner, within 3 %. fix sphcast/inlet's buffer gives an entering particle its full
     kernel, and fix sphcast/integrate's reinit takes away the excess density of particles
-    that were once at a free surface (docs/casting.md: 0.53-0.61 with neither, 0.80-0.86
+    that were once at a free surface (docs/plate_deck.md: 0.53-0.61 with neither, 0.80-0.86
     with the buffer alone)."""
     out, s, _, _ = plate_run
     x = fillmod.read_frames(out)[-1]["x"]
@@ -246,7 +285,7 @@ def test_head_pour_surface_flattens_at_t4(head_run):
     """The paper's t3 and t4 (the paper's section 2; docs/model.md) with the falling head: at t3 (45 % of the
     plate) the surface is higher in the middle than at the sides, and at t4 (80 %) it is
     flatter than at t3. The mound over the gate is about the gate jet's stagnation head
-    v^2/2g (docs/casting.md), and v falls with the rate: Q(80 %)^2 / Q(45 %)^2 = 0.77 by the
+    v^2/2g (docs/plate_deck.md), and v falls with the rate: Q(80 %)^2 / Q(45 %)^2 = 0.77 by the
     law. Measured at dx = 2 mm in session 13 (this test's run, dumps every 0.02 s): t3 +2.6,
     t4 +0.8 mm; the constant pour (plate_run): +2.1, +2.3 mm. The surface sloshes (a period
     of about 17 % of the plate's fill), so the two instants alone are a weak test: a constant
@@ -268,7 +307,7 @@ def test_head_pour_lowers_the_late_mound_as_v_squared(plate_run, head_run):
     of this module; measured in session 13: 0.49 here (1.10 against 2.26 mm), 0.47 with
     dumps every 0.05 s, 0.63 at dx = 1 mm, where the
     means of every fifth of the fill follow the constant run's times 1 - hm/Hb within
-    0.2 mm, docs/casting.md)."""
+    0.2 mm, docs/plate_deck.md)."""
     _, sc, _, _ = plate_run
     _, sh, _ = head_run
     const, head = _window_mean(sc, 0.65, 0.85), _window_mean(sh, 0.65, 0.85)

@@ -88,12 +88,16 @@ def _meta(out: Path) -> dict:
     return m
 
 
-def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float) -> dict:
+def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float, opening=None) -> dict:
     """Per casting site: the first time metal was there and whether it came under risk; per
-    frame: the casting's fill fraction; the fastest free surface in the casting."""
+    frame: the casting's fill fraction; the fastest free surface in the casting; the deepest
+    any metal got into the wall (distance from the nearest cavity site, in dx: 1 is half a
+    spacing past the cavity's face, the first wall layer's plane)."""
     from scipy.spatial import cKDTree
 
     n = len(lat.sites)
+    tree = cKDTree(lat.sites)
+    depth = 0.0
     first = np.full(n, -1.0)
     risk = np.zeros(n, bool)
     cf = []
@@ -103,6 +107,12 @@ def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float) -> dict:
         sp = np.linalg.norm(fr["v"], axis=1)
         surf = fr.get("c_fill[1]", np.zeros(len(x))) > 0.5
         site = lat.site_of(x)
+        # metal off the cavity's cells (and not in the open inlet): how far into the wall
+        off = site < 0
+        if opening is not None:
+            off &= ~np.all((x >= opening[0]) & (x <= opening[1]), axis=1)
+        if off.any():
+            depth = max(depth, float(tree.query(x[off], k=1)[0].max()) / lat.dx)
         incast = (site >= 0) & lat.casting[np.maximum(site, 0)]
         cf.append(np.count_nonzero(incast) / max(int(lat.casting.sum()), 1))
         fast_in = incast & surf
@@ -119,7 +129,8 @@ def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float) -> dict:
         first[s] = t
         jj = j[hit]
         risk[s] = surf[jj] & (sp[jj] > vcrit)
-    return {"first": first, "risk": risk, "casting_fraction": np.array(cf), "vmax": vmax}
+    return {"first": first, "risk": risk, "casting_fraction": np.array(cf), "vmax": vmax,
+            "depth": depth}
 
 
 def casting_surface(lat: Lattice, arr: np.ndarray) -> np.ndarray:
@@ -192,7 +203,9 @@ def make_answers(out: Path) -> dict:
     if not frames:
         raise ValueError(f"{out}: no metal dump frames")
     times = frame_times(out, frames)
-    hist = fill_history(out, lat, frames, times, vcrit)
+    op = meta.get("opening")
+    hist = fill_history(out, lat, frames, times, vcrit,
+                        None if op is None else (np.array(op[0]), np.array(op[1])))
     cfrac = hist["casting_fraction"]
     inst = choose_frames(cfrac)
     views = lat.views()
@@ -200,8 +213,13 @@ def make_answers(out: Path) -> dict:
 
     # the fill sequence
     norm = Normalize(0.0, 4 * vcrit)
-    fig, axs = plt.subplots(len(views), len(inst), figsize=(4.2 * len(inst), 3.6 * len(views)),
-                            constrained_layout=True, squeeze=False)
+    # each row as tall as its view's aspect asks (a thin plate's top view is a strip)
+    ext = (lat.ijk.max(axis=0) - lat.ijk.min(axis=0) + 1).astype(float)
+    ratios = [max(ext[v] / ext[h], 0.15) for h, v, _ in views]
+    width = 4.2 * len(inst)
+    fig, axs = plt.subplots(len(views), len(inst), squeeze=False, constrained_layout=True,
+                            figsize=(width, 1.2 + 0.8 * width / len(inst) * sum(ratios)),
+                            gridspec_kw={"height_ratios": ratios})
     sc = None
     for r, (h, v, d) in enumerate(views):
         for c, k in enumerate(inst):
@@ -215,10 +233,9 @@ def make_answers(out: Path) -> dict:
             ax.set_title(f"t = {times[k]:.3f} s, casting {100 * cfrac[k]:.0f} % full",
                          fontsize=9)
             _label(ax, h, v, units)
-    cb = fig.colorbar(sc, ax=axs, label="speed (m/s)", shrink=0.8, extend="max")
-    cb.ax.axhline(vcrit, color="k", lw=2)
-    cb.ax.text(1.6, vcrit, f" vcrit {vcrit:g}", va="center", fontsize=8,
-               transform=cb.ax.get_yaxis_transform())
+    cb = fig.colorbar(sc, ax=axs, label=f"speed (m/s); black line: vcrit = {vcrit:g} m/s",
+                      shrink=0.8, extend="max")
+    cb.ax.axhline(vcrit, color="k", lw=2.5)
     fig.suptitle(f"Fill sequence (the casting shaded darker). Made by: {cmd}", fontsize=9)
     fig.savefig(out / "fill_sequence.png", dpi=100)
     plt.close(fig)
@@ -334,6 +351,7 @@ def make_answers(out: Path) -> dict:
         "mass_inside": float(fill[-1, 2]), "mass_injected": float(fill[-1, 6]),
         "mass_balance": float(fill[-1, 2] / fill[-1, 6]) if fill[-1, 6] > 0 else None,
         "max_outside": int(fill[:, 5].max()), "final_outside": int(fill[-1, 5]),
+        "max_depth_dx": hist["depth"],
         "last_to_fill_surface": summary_lt,
         "casting_surface_particles": surface_n,
         "casting_surface_never_reached": surface_never,
@@ -399,7 +417,8 @@ def write_report(out: Path, s: dict, meta: dict) -> None:
         f"| mass inside / injected | {s['mass_inside']:.6g} / {s['mass_injected']:.6g} kg "
         f"({f(s['mass_balance'], '{:.4f}')}) |",
         f"| particles outside the mould | {s['final_outside']} at the end, "
-        f"{s['max_outside']} at most |",
+        f"{s['max_outside']} at most (past the first wall layer's plane); the deepest "
+        f"{s['max_depth_dx']:.2f} dx from the cavity's sites (1.0: that plane) |",
     ]
     if "thermal" in s:
         th = s["thermal"]

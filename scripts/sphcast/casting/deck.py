@@ -219,13 +219,47 @@ def write_deck(geo: Geometry, out: Path, source: str) -> Path:
     return p
 
 
+def opening_box(geo: Geometry) -> list:
+    """The open inlet as a box ((lo, hi), m): its footprint (a disc's bounding square), from
+    its plane to buffer + 2 layers outward. None for a normal off the axes."""
+    import numpy as np
+
+    case = geo.case
+    n = np.asarray(case.normal)
+    ax = int(np.argmax(np.abs(n)))
+    if abs(n[ax]) < 1.0 - 1e-9:
+        return []
+    c = np.asarray(case.centre, float)
+    half = np.zeros(3)
+    t = [k for k in range(3) if k != ax]
+    sz = case.size if case.shape == "rectangle" else (case.size[0], case.size[0])
+    half[t[0]], half[t[1]] = sz[0] / 2, sz[1] / 2
+    lo, hi = c - half, c + half
+    reach = -n[ax] * (case.buffer + 2) * case.dx       # outward
+    if reach > 0:
+        hi[ax] = c[ax] + reach
+    else:
+        lo[ax] = c[ax] + reach
+    # the region's pad grows every box by dx/2: keep the opening's footprint its own
+    g = 0.5 * case.dx
+    lo[t] += g
+    hi[t] -= g
+    return [(lo, hi)]
+
+
 def write_mould_files(geo: Geometry, out: Path) -> None:
     """data.mould, cavity.region and casting.region in ``out``."""
-    from ..mould import REGION_PAD_DEFAULT, write_box_region, write_data, write_region
+    from ..mould import REGION_PAD_DEFAULT, write_box_region, write_data
 
     write_data(out / "data.mould", geo.mould, rho0=geo.case.metal["density"],
                source=geo.case.stl.name)
-    write_region(out / "cavity.region", geo.mould, pad=REGION_PAD_DEFAULT)
+    m = geo.mould
+    extra = opening_box(geo)
+    write_box_region(out / "cavity.region", m.boxes + extra, m.dx, "cavity", REGION_PAD_DEFAULT,
+                     f"# the cavity as {len(m.boxes)} boxes of dx = {m.dx:.9g} cells ({m.n_capacity} "
+                     f"cells), each grown by {REGION_PAD_DEFAULT:g} dx (to the first wall layer)"
+                     + ("\n# and the open inlet: its footprint up to buffer + 2 layers outside "
+                        "(metal standing in the opening has not left the mould)" if extra else ""))
     boxes = geo.casting_boxes()
     write_box_region(out / "casting.region", boxes, geo.dx, "casting", 0.0,
                      f"# the casting: {int(geo.casting_site.sum())} cells of dx = {geo.dx:.9g} "

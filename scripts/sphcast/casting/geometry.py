@@ -174,7 +174,7 @@ def check_inlet(case: Case, mesh, geo_fmt) -> None:
     inward, outward = c + 0.5 * dx * n, c - 0.5 * dx * n
     ins = mesh.contains(np.array([inward, outward]))
     if not ins[0] or ins[1]:
-        raise CaseError(f"[pour] normal: {list(np.round(n, 6))} points out of the mould at "
+        raise CaseError(f"[pour] normal: {[round(float(a), 6) for a in n]} points out of the mould at "
                         f"{geo_fmt(c)}: it is the direction the metal enters, into the cavity")
     pts = inlet_points(case)
     if len(pts) == 0:

@@ -67,6 +67,12 @@ def prepare(case: Case, out: Path, command: str | None = None) -> Geometry:
             "ideal_fill_time": ideal_fill_time(geo), "end_full": case.end_full,
             "fs_stop": (case.thermal or {}).get("stop"), "date": time.strftime("%Y-%m-%d"),
             "command": command or f"sphcast fill {public_path(case.path)}"}
+    from .deck import opening_box
+
+    ob = opening_box(geo)
+    if ob:
+        g = 0.5 * case.dx   # the region's pad
+        meta["opening"] = [(ob[0][0] - g).tolist(), (ob[0][1] + g).tolist()]
     write_atomic(out / "meta.json", json.dumps(meta, indent=1) + "\n")
     set_status(out, "prepared", case=str(case.path.name), dx=case.dx, c0=c0, c0_reason=why,
                wall_particles=geo.mould.n_wall, capacity=geo.mould.n_capacity,

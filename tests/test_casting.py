@@ -1,0 +1,162 @@
+"""``sphcast fill CASE.toml`` end to end on a mould made here (neither shipped example): a box
+cavity fed by an L-shaped running system (a sprue down to the floor, a runner along it),
+built with trimesh + manifold3d, at dx = 2 mm on 2 MPI ranks.
+
+Checked: the mass inside is rho0 times the poured volume within 1 %, no particle leaves the
+mould, the cavity is 99 % full within 5 % of V/Q, every picture and the report are written,
+the ParaView series reads back (each frame's point count is that frame's metal count), and
+the generated in.casting rerun under plain ``mpirun lmp`` gives the same first 100 steps to
+1e-12.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sphcast.io import read_dump
+
+MM = 1e-3
+RHO0 = 2371.0
+# (lo, hi) in mm: the casting, the runner, the sprue (its top the inlet)
+BOXES = [((0, 0, 0), (30, 10, 20)), ((30, 2, 0), (44, 8, 6)), ((44, 2, 0), (50, 8, 40))]
+VOLUME = sum(np.prod(np.subtract(h, l)) for l, h in BOXES) * MM**3
+Q = 1.2e-5
+
+
+def l_mould(path):
+    """The cavity as one watertight STL (mm): the runner reaches 1 mm into the casting and
+    into the sprue, so the boolean union has no coplanar seams; the volume is the boxes'."""
+    import trimesh
+
+    grow = [((0, 0, 0), (0, 0, 0)), ((-1, 0, 0), (1, 0, 0)), ((0, 0, 0), (0, 0, 0))]
+    parts = [trimesh.creation.box(bounds=[np.add(lo, g[0]), np.add(hi, g[1])])
+             for (lo, hi), g in zip(BOXES, grow)]
+    m = trimesh.boolean.union(parts, engine="manifold")
+    assert m.is_watertight and abs(m.volume * MM**3 / VOLUME - 1) < 1e-9
+    m.export(path)
+
+
+CASE = """
+[mould]
+stl = "l.stl"
+units = "mm"
+[mould.casting]
+box = [0, 30, 0, 10, 0, 20]
+[metal]
+preset = "A356"
+[pour]
+centre = [47, 5, 40]
+normal = [0, 0, -1]
+shape = "rectangle"
+size = [6, 6]
+flow = {q}
+[run]
+dx = 0.002
+np = 2
+end = "time"
+time = {tend}
+dump = 0.004
+thermo = 50
+"""
+
+
+def sphcast(*args, cwd, timeout=1200):
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    return subprocess.run([sys.executable, "-m", "sphcast", *args], capture_output=True,
+                          text=True, env=env, cwd=cwd, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def l_case(tmp_path_factory):
+    d = tmp_path_factory.mktemp("lcase")
+    l_mould(d / "l.stl")
+    (d / "case.toml").write_text(CASE.format(q=Q, tend=1.15 * VOLUME / Q))
+    p = sphcast("fill", "case.toml", "-o", "out", "--quiet", cwd=d)
+    assert p.returncode == 0, p.stderr[-3000:]
+    out = d / "out"
+    return d, out, json.loads((out / "summary.json").read_text())
+
+
+def test_mass_and_leaks(l_case):
+    _, out, s = l_case
+    # nothing outside at the end, and no metal ever got past the first wall layer's plane
+    # by more than half a spacing (the wall is 3 layers: nothing went through it)
+    assert s["final_outside"] == 0 and s["max_depth_dx"] < 1.5, s["max_depth_dx"]
+    assert s["mass_inside"] == pytest.approx(RHO0 * VOLUME, rel=0.01)
+    assert s["mass_balance"] == pytest.approx(1.0, abs=1e-9)
+    status = json.loads((out / "status.json").read_text())
+    assert status["state"] == "complete" and status["ranks"] == 2
+
+
+def test_fill_time_is_v_over_q(l_case):
+    _, _, s = l_case
+    assert s["ideal_fill_time"] == pytest.approx(VOLUME / Q, rel=1e-6)
+    assert abs(s["fill_time_99"] / (VOLUME / Q) - 1.0) < 0.05, s["fill_time_99"]
+    # the casting (the box) fills before the sprue does
+    assert s["casting_full_time"] < s["fill_time_99"]
+    # the last place of the casting to fill is in its top, the far end from the ingate
+    lv = s["last_filled_location"]["position"]
+    assert lv[2] > 14 and s["casting_sites_never_filled"] == 0
+
+
+def test_every_answer_is_written(l_case):
+    _, out, s = l_case
+    for f in ("in.casting", "data.mould", "fill_sequence.png", "fill_curve.png",
+              "last_to_fill.png", "risk.png", "report.md", "summary.json",
+              "paraview/metal.pvd", "paraview/mould.vtu"):
+        assert (out / f).is_file(), f
+    assert s["views"] == ["xz", "xy"]           # the box's two largest projections
+    assert [round(i["casting_fraction"], 2) >= f for i, f in
+            zip(s["instants"], (0.25, 0.5, 0.75, 0.95))] == [True] * 4
+    assert 0.0 <= s["risk_volume_fraction"] <= 1.0
+    rep = (out / "report.md").read_text()
+    assert "Made by: `sphcast fill case.toml`" in rep and "filled under risk" in rep
+
+
+def test_paraview_series_reads_back(l_case):
+    import meshio
+
+    _, out, s = l_case
+    pvd = (out / "paraview" / "metal.pvd").read_text()
+    files = [line.split('file="')[1].split('"')[0] for line in pvd.splitlines() if "file=" in line]
+    dumps = sorted(out.glob("metal.*.dump"), key=lambda p: int(p.name.split(".")[1]))
+    dumps = [p for p in dumps if read_dump(p)["natoms"] > 0]
+    assert len(files) == len(dumps) == s["frames"] > 10
+    for f, dmp in list(zip(files, dumps))[:: max(1, len(files) // 6)]:
+        m = meshio.read(out / "paraview" / f)
+        d = read_dump(dmp)
+        assert len(m.points) == d["natoms"]
+        np.testing.assert_allclose(m.points[:, 0], d["x"])
+        assert {"velocity", "rho", "pressure", "fill_time", "surface"} <= set(m.point_data)
+    mould = meshio.read(out / "paraview" / "mould.vtu")
+    assert "first_arrival" in mould.point_data and mould.point_data["casting_surface"].sum() > 0
+
+
+def test_generated_deck_reruns_under_plain_lmp(l_case):
+    """mpirun -np 2 lmp -in OUT/in.casting -var out OTHER -var nsteps 100: every dump frame
+    of those 100 steps equals the fill's own to 1e-12."""
+    from sphcast import lmp_command, lmp_env
+
+    d, out, _ = l_case
+    other = d / "rerun"
+    mpirun = os.path.join(os.path.dirname(sys.executable), "mpirun")
+    env = lmp_env()
+    p = subprocess.run([mpirun, "-np", "2", *lmp_command(), "-in", str(out / "in.casting"),
+                        "-var", "out", str(other), "-var", "nsteps", "100", "-log", "none"],
+                       capture_output=True, text=True, env=env, cwd=d, timeout=600)
+    assert p.returncode == 0, p.stdout[-2000:]
+    frames = sorted(other.glob("metal.*.dump"))
+    steps = [int(f.name.split(".")[1]) for f in frames]
+    assert max(steps) > 0 and len(frames) >= 2
+    for f in frames:
+        a, b = read_dump(f), read_dump(out / f.name)
+        assert a["natoms"] == b["natoms"]
+        for k in ("x", "y", "z", "vx", "vy", "vz", "c_rho"):
+            np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-12)
