@@ -6,7 +6,7 @@ Checked: the mass inside is rho0 times the poured volume within 1 %, no particle
 mould, the cavity is 99 % full within 5 % of V/Q, every picture and the report are written,
 the ParaView series reads back (each frame's point count is that frame's metal count), and
 the generated in.casting rerun under plain ``mpirun lmp`` gives the same first 100 steps to
-1e-12.
+1e-12 (150 steps: the first dump frame after step 0 is at step 148).
 """
 
 from __future__ import annotations
@@ -140,8 +140,9 @@ def test_paraview_series_reads_back(l_case):
 
 
 def test_generated_deck_reruns_under_plain_lmp(l_case):
-    """mpirun -np 2 lmp -in OUT/in.casting -var out OTHER -var nsteps 100: every dump frame
-    of those 100 steps equals the fill's own to 1e-12."""
+    """mpirun -np 2 lmp -in OUT/in.casting -var out OTHER -var nsteps 150: every dump frame
+    of those steps (the first after step 0 falls at step 148) equals the fill's own to
+    1e-12."""
     from sphcast import lmp_command, lmp_env
 
     d, out, _ = l_case
@@ -149,12 +150,12 @@ def test_generated_deck_reruns_under_plain_lmp(l_case):
     mpirun = os.path.join(os.path.dirname(sys.executable), "mpirun")
     env = lmp_env()
     p = subprocess.run([mpirun, "-np", "2", *lmp_command(), "-in", str(out / "in.casting"),
-                        "-var", "out", str(other), "-var", "nsteps", "100", "-log", "none"],
+                        "-var", "out", str(other), "-var", "nsteps", "150", "-log", "none"],
                        capture_output=True, text=True, env=env, cwd=d, timeout=600)
     assert p.returncode == 0, p.stdout[-2000:]
     frames = sorted(other.glob("metal.*.dump"))
     steps = [int(f.name.split(".")[1]) for f in frames]
-    assert max(steps) > 0 and len(frames) >= 2
+    assert max(steps) >= 100 and len(frames) >= 2      # a frame beyond step 100
     for f in frames:
         a, b = read_dump(f), read_dump(out / f.name)
         assert a["natoms"] == b["natoms"]

@@ -57,7 +57,7 @@ def offending_lines(text: str):
 
 
 def test_patterns_catch_what_they_should():
-    bad = ["see ../" + SHARED + "/reference/x.csv", SHARED + "/paper/model.md",
+    bad = ["see ../" + SHARED + "/" + "reference/x.csv", SHARED + "/" + "paper/model.md",
            'deck "/' + 'work/main/inputs/in.x"', "--work /" + "home/me/runs"]
     good = ["/usr/bin/env bash", "a speed of 3 m/s", "https://example.org/a/b",
             "/tmp/bld-kgc", "plugin load /path/to/sphcastplugin.so"]
