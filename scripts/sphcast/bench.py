@@ -199,10 +199,16 @@ def effects(a) -> int:
         + (f" --variants {a.variants} --section {a.section}" if a.variants else "") + "`.",
         f"<!-- /{a.section} -->",
     ]
-    out = Path(a.out)
+    write_section(Path(a.out), a.section, lines)
+    return 0
+
+
+def write_section(out: Path, name: str, lines: list[str]) -> None:
+    """Put ``lines`` (which start with ``<!-- NAME -->`` and end with ``<!-- /NAME -->``)
+    into ``out`` in place of that section, or at its end."""
     old = out.read_text() if out.exists() else ""
     sec = "\n".join(lines)
-    o, c = f"<!-- {a.section} -->", f"<!-- /{a.section} -->"
+    o, c = f"<!-- {name} -->", f"<!-- /{name} -->"
     if o in old and c in old:
         pre, rest = old.split(o, 1)
         post = rest.split(c, 1)[1]
@@ -211,6 +217,68 @@ def effects(a) -> int:
         new = old.rstrip("\n") + "\n\n" + sec + "\n"
     out.write_text(new)
     print(sec)
+
+
+def _loop_time(log: Path) -> float:
+    """The sum of LAMMPS' "Loop time" lines of a log (s)."""
+    return sum(float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+)", log.read_text(), re.M))
+
+
+def casting(a) -> int:
+    """The plate through its case file against the plate deck: the same fill, the same
+    ranks, alternated; wall time of the whole `sphcast fill` (run and pictures) and of the
+    LAMMPS run alone (its Loop times)."""
+    plate = find_deck("casting/plate")
+    text = (plate / "case.toml").read_text().replace(
+        'stl = "plate.stl"', f'stl = "{(plate / "plate.stl").as_posix()}"')
+    text = re.sub(r"^time = .*$", f"time = {a.tend}", text, flags=re.M)
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    res = {"deck": [], "case": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        cf = Path(tmp) / "case.toml"
+        cf.write_text(text)
+        for r in range(a.repeat):
+            for kind in ("deck", "case"):
+                out = Path(tmp) / f"{kind}{r}"
+                args = ([str(plate / "in.plate"), "-var", "tend", str(a.tend)] if kind == "deck"
+                        else [str(cf)])
+                t0 = time.perf_counter()
+                p = subprocess.run([sys.executable, "-m", "sphcast", "fill", *args, "-o",
+                                    str(out), "--np", str(a.np), "--quiet"], env=env,
+                                   capture_output=True, text=True)
+                if p.returncode:
+                    raise SystemExit(f"sphcast.bench --casting: {kind} run failed:\n"
+                                     + p.stderr[-2000:])
+                wall = time.perf_counter() - t0
+                res[kind].append((wall, _loop_time(out / "log.lammps")))
+                print(f"repeat {r + 1}/{a.repeat} {kind}: {wall:.1f} s "
+                      f"(LAMMPS {res[kind][-1][1]:.1f} s)", flush=True)
+    med = {k: (statistics.median(w for w, _ in v), statistics.median(l for _, l in v))
+           for k, v in res.items()}
+    lines = [
+        "<!-- casting -->",
+        "## The casting case path against the plate deck",
+        "",
+        f"The paper's plate at dx = 2 mm to t = {a.tend} s on {a.np} ranks, the same fill (the "
+        "case's deck is the plate deck's to the bit), `sphcast fill inputs/casting/plate/in.plate` "
+        "against `sphcast fill` of the plate's case.toml, alternated, median of "
+        f"{a.repeat}. Whole: the command's wall time (the run and the answers: the deck's "
+        "pictures; the case's pictures, summary, report and ParaView series). LAMMPS: the "
+        "run alone (its Loop times).",
+        "",
+        "| path | whole (s) | LAMMPS (s) |",
+        "|---|---|---|",
+        f"| plate deck | {med['deck'][0]:.1f} | {med['deck'][1]:.1f} |",
+        f"| case file | {med['case'][0]:.1f} | {med['case'][1]:.1f} |",
+        f"| ratio | {med['case'][0] / med['deck'][0]:.3f} | {med['case'][1] / med['deck'][1]:.3f} |",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, measured "
+        f"{time.strftime('%Y-%m-%d')}. Made by: `python -m sphcast.bench --casting --tend "
+        f"{a.tend} --repeat {a.repeat} --np {a.np}`.",
+        "<!-- /casting -->",
+    ]
+    write_section(Path(a.out), "casting", lines)
     return 0
 
 
@@ -230,9 +298,15 @@ def main(argv=None) -> int:
                     help="name of the docs section it writes (<!-- NAME --> ... <!-- /NAME -->)")
     ap.add_argument("--builds", default="",
                     help="NAME=PLUGIN_DIR,... (--effects): the first runs every variant")
+    ap.add_argument("--casting", action="store_true",
+                    help="the plate's case file against its deck (--tend, --repeat, --np)")
+    ap.add_argument("--tend", type=float, default=2.3545, help="--casting: simulated time (s)")
+    ap.add_argument("--np", type=int, default=2, help="--casting: MPI ranks")
     a = ap.parse_args(argv)
     if a.effects:
         return effects(a)
+    if a.casting:
+        return casting(a)
 
     cut = 2.0 * a.hfac * 0.001
     kernels = a.kernels.split(",")

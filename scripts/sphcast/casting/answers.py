@@ -91,8 +91,8 @@ def _meta(out: Path) -> dict:
 def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float, opening=None) -> dict:
     """Per casting site: the first time metal was there and whether it came under risk; per
     frame: the casting's fill fraction; the fastest free surface in the casting; the deepest
-    any metal got into the wall (distance from the nearest cavity site, in dx: 1 is half a
-    spacing past the cavity's face, the first wall layer's plane)."""
+    any metal got into the wall (the largest coordinate offset from the nearest cavity site,
+    in dx: 1 is half a spacing past the cavity's face, the first wall layer's plane)."""
     from scipy.spatial import cKDTree
 
     n = len(lat.sites)
@@ -112,7 +112,9 @@ def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float, opening=N
         if opening is not None:
             off &= ~np.all((x >= opening[0]) & (x <= opening[1]), axis=1)
         if off.any():
-            depth = max(depth, float(tree.query(x[off], k=1)[0].max()) / lat.dx)
+            # the largest coordinate offset (p = inf): 1.0 at the first wall layer's plane,
+            # at a face and at a corner alike
+            depth = max(depth, float(tree.query(x[off], k=1, p=np.inf)[0].max()) / lat.dx)
         incast = (site >= 0) & lat.casting[np.maximum(site, 0)]
         cf.append(np.count_nonzero(incast) / max(int(lat.casting.sum()), 1))
         fast_in = incast & surf
@@ -178,6 +180,16 @@ def _background(ax, lat: Lattice, h: int, v: int, s: float):
                   origin="lower", cmap="gray", vmin=0, vmax=1, interpolation="nearest")
 
 
+def _view_grid(plt, lat: Lattice, views, ncols: int, col_width: float):
+    """A figure with a row per view and ``ncols`` panels, each row as tall as its view's
+    aspect asks (a thin plate's top view is a strip)."""
+    ext = (lat.ijk.max(axis=0) - lat.ijk.min(axis=0) + 1).astype(float)
+    ratios = [max(ext[v] / ext[h], 0.15) for h, v, _ in views]
+    return plt.subplots(len(views), ncols, squeeze=False, constrained_layout=True,
+                        figsize=(col_width * ncols, 1.2 + 0.8 * col_width * sum(ratios)),
+                        gridspec_kw={"height_ratios": ratios})
+
+
 def _label(ax, h, v, units):
     ax.set_xlabel(f"{AXES[h]} ({units})")
     ax.set_ylabel(f"{AXES[v]} ({units})")
@@ -213,13 +225,7 @@ def make_answers(out: Path) -> dict:
 
     # the fill sequence
     norm = Normalize(0.0, 4 * vcrit)
-    # each row as tall as its view's aspect asks (a thin plate's top view is a strip)
-    ext = (lat.ijk.max(axis=0) - lat.ijk.min(axis=0) + 1).astype(float)
-    ratios = [max(ext[v] / ext[h], 0.15) for h, v, _ in views]
-    width = 4.2 * len(inst)
-    fig, axs = plt.subplots(len(views), len(inst), squeeze=False, constrained_layout=True,
-                            figsize=(width, 1.2 + 0.8 * width / len(inst) * sum(ratios)),
-                            gridspec_kw={"height_ratios": ratios})
+    fig, axs = _view_grid(plt, lat, views, len(inst), 4.2)
     sc = None
     for r, (h, v, d) in enumerate(views):
         for c, k in enumerate(inst):
@@ -268,8 +274,7 @@ def make_answers(out: Path) -> dict:
         surf = casting_surface(lat, arr)
         sel = arr[surf]
         got = sel[:, 5] >= 0
-        fig, axs = plt.subplots(len(views), 2, figsize=(11, 3.6 * len(views)),
-                                constrained_layout=True, squeeze=False)
+        fig, axs = _view_grid(plt, lat, views, 2, 5.5)
         vmaxa = float(sel[got, 5].max()) if got.any() else 1.0
         for r, (h, v, d) in enumerate(views):
             for c, side in enumerate(("near", "far")):
