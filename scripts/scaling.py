@@ -1,4 +1,4 @@
-"""Strong scaling of the plate fill, 1 against N MPI ranks (issue 7), written to docs.
+"""Strong scaling of the plate fill, 1 against N MPI ranks, written to docs.
 
     python scripts/scaling.py [--dx 0.0015] [--tend 0.4] [--repeat 1]
         [--variants "1:none;2:none;2:time 1.0"] [--work DIR] [--write docs/performance.md]

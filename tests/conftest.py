@@ -74,9 +74,6 @@ def run_lmp_cli(deck: Path, vars: dict, nprocs: int = 1, cwd: Path | None = None
 
 def read_dump_sorted(path: Path) -> dict[str, np.ndarray]:
     """A LAMMPS text dump (one snapshot, 'custom' columns), rows sorted by id."""
-    lines = Path(path).read_text().splitlines()
-    k = next(i for i, s in enumerate(lines) if s.startswith("ITEM: ATOMS"))
-    cols = lines[k].split()[2:]
-    data = np.loadtxt(lines[k + 1:], ndmin=2)
-    data = data[np.argsort(data[:, cols.index("id")])]
-    return {c: data[:, i] for i, c in enumerate(cols)}
+    from sphcast.io import read_dump
+
+    return read_dump(path, sort=True)

@@ -67,10 +67,7 @@ thermo = 50
 
 
 def sphcast(*args, cwd, timeout=1200):
-    env = dict(os.environ)
-    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
-    return subprocess.run([sys.executable, "-m", "sphcast", *args], capture_output=True,
-                          text=True, env=env, cwd=cwd, timeout=timeout)
+    return sphcast_module("sphcast", *args, cwd=cwd, timeout=timeout)
 
 
 @pytest.fixture(scope="module")
@@ -161,3 +158,48 @@ def test_generated_deck_reruns_under_plain_lmp(l_case):
         assert a["natoms"] == b["natoms"]
         for k in ("x", "y", "z", "vx", "vy", "vz", "c_rho"):
             np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-12)
+
+
+def test_casting_benchmark_writes_its_table(tmp_path):
+    """python -m sphcast.bench --casting at a toy size (the plate to 0.15 s, once each way)
+    writes a well-formed section (no assertion on any time: speed lives in docs/)."""
+    out = tmp_path / "perf.md"
+    out.write_text("# Performance\n")
+    p = sphcast_module("sphcast.bench", "--casting", "--tend", "0.15", "--repeat", "1",
+                       "--out", str(out), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    text = out.read_text()
+    assert text.startswith("# Performance\n") and "<!-- /casting -->" in text
+    rows = {r.split("|")[1].strip(): [float(c) for c in r.split("|")[2:4]]
+            for r in text.splitlines() if r.startswith("| plate deck") or r.startswith("| case")
+            or r.startswith("| ratio")}
+    assert set(rows) == {"plate deck", "case file", "ratio"}
+    assert all(v > 0 for r in rows.values() for v in r)
+    assert rows["ratio"][1] == pytest.approx(rows["case file"][1] / rows["plate deck"][1],
+                                             abs=2e-3)
+
+
+def sphcast_module(module, *args, cwd, timeout=1200):
+    env = dict(os.environ)
+    env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
+    return subprocess.run([sys.executable, "-m", module, *args], capture_output=True,
+                          text=True, env=env, cwd=cwd, timeout=timeout)
+
+
+def test_thermal_case_dumps_temperature(tmp_path):
+    """[thermal] enabled: fix sphcast/thermal joins the deck, the ParaView frames carry T and
+    the solid fraction, and the summary the temperatures (0.15 s, 1 rank): the metal is
+    poured at A356's 700 C and cools towards the 150 C mould, still liquid (fs 0)."""
+    import meshio
+
+    l_mould(tmp_path / "l.stl")
+    (tmp_path / "case.toml").write_text(CASE.format(q=Q, tend=0.15)
+                                        + "\n[thermal]\nenabled = true\nmould_temperature = 150\n")
+    p = sphcast("fill", "case.toml", "-o", "out", "--quiet", "--np", "1", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    out = tmp_path / "out"
+    assert "fix          therm metal sphcast/thermal pour 700" in (out / "in.casting").read_text()
+    th = json.loads((out / "summary.json").read_text())["thermal"]
+    assert 150 < th["T_min_final"] < 700 and th["fs_max"] == 0 and th["misrun"] is False
+    m = meshio.read(out / "paraview" / "metal_0002.vtu")
+    assert m.point_data["T"].max() <= 700 + 1e-9 and "solid_fraction" in m.point_data

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from sphcast.casting.case import CaseError, load_case
@@ -124,3 +125,66 @@ def test_an_interrupted_case_is_marked_and_resumes(folder):
     assert json.loads((out / "status.json").read_text())["state"] == "complete"
     s = json.loads((out / "summary.json").read_text())
     assert s["final_time"] >= 0.1
+
+
+def test_transform_rotates_the_mould_into_place(folder):
+    """An STL stored lying on its side (rotated +90 degrees about x) with transform rotate =
+    [-90, 0, 0] gives the same mould as the upright one."""
+    import trimesh
+
+    m = trimesh.load(folder / "l.stl")
+    m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    m.export(folder / "l_side.stl")
+    p = folder / "case.toml"
+    p.write_text(case_text())
+    a = build(load_case(p))
+    p.write_text(case_text(r=('stl = "l.stl"', 'stl = "l_side.stl"\ntransform = {rotate = '
+                              '[-90, 0, 0]}')))
+    b = build(load_case(p))
+    assert (a.mould.n_wall, a.mould.n_capacity, a.mould.n_opened) == \
+        (b.mould.n_wall, b.mould.n_capacity, b.mould.n_opened)
+    assert int(a.casting_site.sum()) == int(b.casting_site.sum()) == 750
+
+
+def test_casting_as_an_stl_and_a_disc_inlet(folder):
+    """The casting given as a second STL (the box) selects the same sites as the box; a disc
+    inlet on the sprue's top opens the wall within its circle only."""
+    import trimesh
+
+    trimesh.creation.box(bounds=[[0, 0, 0], [30, 10, 20]]).export(folder / "cast.stl")
+    p = folder / "case.toml"
+    p.write_text(case_text(r=("box = [0, 30, 0, 10, 0, 20]", 'stl = "cast.stl"')))
+    a = build(load_case(p))
+    assert int(a.casting_site.sum()) == 750 and a.casting_volume == pytest.approx(6e-6)
+    p.write_text(case_text(r=('shape = "rectangle"\nsize = [6, 6]', 'shape = "disc"\n'
+                              'diameter = 5')))
+    b = build(load_case(p))
+    from sphcast.casting.geometry import inlet_points
+
+    assert len(inlet_points(b.case)) == 4 and 0 < b.mould.n_opened < a.mould.n_opened
+    assert b.inlet_area == pytest.approx(np.pi * 0.0025**2)
+
+
+def test_pour_rates_in_the_deck(folder, tmp_path):
+    """velocity, a falling head and a table give the deck's inlet the rate the case asks:
+    the table as a piecewise-linear expression of time (checked at its rows and between)."""
+    from sphcast.casting.deck import table_expression, write_deck
+
+    p = folder / "case.toml"
+    decks = {}
+    (folder / "pour.csv").write_text("# t Q\n0, 0\n0.1, 2e-5\n0.5 1e-5\n")
+    for name, r in {"velocity": ("flow = 1.2e-05", "velocity = 0.4"),
+                    "head": ("flow = 1.2e-05", "flow = 1.2e-05\nhead = 60"),
+                    "table": ("flow = 1.2e-05", 'table = "pour.csv"')}.items():
+        p.write_text(case_text(r=r))
+        geo = build(load_case(p))
+        (tmp_path / name).mkdir()
+        decks[name] = write_deck(geo, tmp_path / name, "test").read_text()
+    assert "shape rect 0.047 0.005 0.039 0 0 -1 0.006 0.006 velocity 0.4" in decks["velocity"]
+    assert "variable     qhead equal 1.2e-05*sqrt((1.0-v_hfrac)*(v_hfrac<1.0))" in decks["head"]
+    # hm/Hb: the casting's fill fraction x its 20 mm height over the 60 mm head
+    assert "/${Vcast}*0.02/0.06" in decks["head"] and "flow v_qhead" in decks["head"]
+    assert "flow v_qtab" in decks["table"]
+    expr = table_expression([(0, 0), (0.1, 2e-5), (0.5, 1e-5)])
+    for t, q in ((0, 0), (0.05, 1e-5), (0.1, 2e-5), (0.3, 1.5e-5), (0.5, 1e-5), (2.0, 1e-5)):
+        assert eval(expr.replace("time", repr(float(t)))) == pytest.approx(q, abs=1e-18), t

@@ -1,4 +1,4 @@
-"""Opt-in effects of pair_style sphcast (issue 5): Monaghan artificial viscosity
+"""Opt-in effects of pair_style sphcast: Monaghan artificial viscosity
 (`viscosity artificial ALPHA`) and Fourtakas density diffusion (`diffusion fourtakas DELTA`).
 
 Pair-level checks against the formulas of docs/pair_sphcast.md, conservation, newton on/off

@@ -1,5 +1,5 @@
 """Kernel gradient correction (`kgc yes`) and Monaghan's tensile correction (`tensile`) of
-pair_style sphcast (issue 5), docs/pair_sphcast.md.
+pair_style sphcast, docs/pair_sphcast.md.
 
 - kgc: the corrected gradient of a linear field is exact to round-off on a disordered
   particle set (2D and 3D). It is read through the continuity term, which with kgc is

@@ -27,20 +27,9 @@ GRIDS = ["2 1 1", "1 2 1"]
 
 def read_dump_frames(path: Path) -> list[dict[str, np.ndarray]]:
     """Every snapshot of a LAMMPS text dump ('custom' columns), rows sorted by id."""
-    lines = Path(path).read_text().splitlines()
-    frames = []
-    k = 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: NUMBER OF ATOMS"):
-            n = int(lines[k + 1])
-        if lines[k].startswith("ITEM: ATOMS"):
-            cols = lines[k].split()[2:]
-            data = np.loadtxt(lines[k + 1:k + 1 + n], ndmin=2)
-            data = data[np.argsort(data[:, cols.index("id")])]
-            frames.append({c: data[:, i] for i, c in enumerate(cols)})
-            k += n
-        k += 1
-    return frames
+    from sphcast.io import read_dump_frames as frames
+
+    return frames(path, sort=True)
 
 
 def run(tmp_path: Path, case: str, nprocs: int, procs: str):

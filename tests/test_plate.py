@@ -1,10 +1,10 @@
 """The main job end to end: ``sphcast fill inputs/casting/plate`` at dx = 2 mm on 2 MPI ranks
 (STL -> sphcast mould -> the deck -> pictures), the whole fill (V/Q + 0.1 s, about 10 min on
-2 cores). Checked here (issue 4's acceptance at dx = 2 mm): nothing leaks, the injected mass
+2 cores). Checked here (the acceptance criteria at dx = 2 mm): nothing leaks, the injected mass
 is rho0 Q t within one layer all the time and rho0 V at the end, the pour is never held, the
 cavity is full (97 % of its lattice sites hold metal) within 5 % of V/Q, the metal packs at
 one particle per lattice site, and the free surface in the plate is higher in the middle than
-at the sides (t3); and (issue 7) 1 rank fills like 2 to t = 1.2 s, within 1 % of the cavity."""
+at the sides (t3); and 1 rank fills like 2 to t = 1.2 s, within 1 % of the cavity."""
 
 from __future__ import annotations
 
@@ -194,13 +194,13 @@ def test_metal_packs_at_the_lattice_density(plate_run):
 
 
 def test_one_rank_fills_like_two(plate_run, tmp_path):
-    """Issue 7: the plate's fill curve on 1 rank within 1 % of the 2-rank run's (the
+    """The plate's fill curve on 1 rank within 1 % of the 2-rank run's (the
     fixture's), to t = 1.2 s (half the fill: the sprue, the runner and the plate's first
     half, the splash at the gate). The runs are not the same to the bit (the sums run in
     another order on 2 ranks and the splash is chaotic), so the fill fractions are compared:
     the largest |difference| over the rows of fill.txt (interpolated onto one set of times),
-    as a fraction of the cavity, below 0.01 (measured in session 5 at the 24 dump times:
-    0.0067; this test in session 10: 0.0054 at t = 0.45 s, the fill at 0.53 by 1.2 s)."""
+    as a fraction of the cavity, below 0.01 (measured at the 24 dump times: 0.0067; over the
+    rows of fill.txt, as this test compares: 0.0054 at t = 0.45 s, the fill at 0.53 by 1.2 s)."""
     out2, _, fill2, _ = plate_run
     out1 = tmp_path / "plate_1rank"
     sphcast_fill(out1, "--np", "1", "--no-pictures", "-var", "tend", "1.2", "-var", "dump", "0.2",
@@ -286,7 +286,7 @@ def test_head_pour_surface_flattens_at_t4(head_run):
     plate) the surface is higher in the middle than at the sides, and at t4 (80 %) it is
     flatter than at t3. The mound over the gate is about the gate jet's stagnation head
     v^2/2g (docs/plate_deck.md), and v falls with the rate: Q(80 %)^2 / Q(45 %)^2 = 0.77 by the
-    law. Measured at dx = 2 mm in session 13 (this test's run, dumps every 0.02 s): t3 +2.6,
+    law. Measured at dx = 2 mm (this test's run, dumps every 0.02 s): t3 +2.6,
     t4 +0.8 mm; the constant pour (plate_run): +2.1, +2.3 mm. The surface sloshes (a period
     of about 17 % of the plate's fill), so the two instants alone are a weak test: a constant
     pour with dumps every 0.05 s had its t4 below its t3 (+2.0, +1.7 mm), and at dx = 1 mm
@@ -304,7 +304,7 @@ def test_head_pour_lowers_the_late_mound_as_v_squared(plate_run, head_run):
     the stagnation head of the gate jet, v^2/2g, and the falling head lowers v^2 by
     Q(hm)^2/Q^2 = 1 - hm/Hb. Over 65-85 % of the plate (hm about 30 mm) that is 0.62: the
     mean mound of the falling-head run is below 0.8 of the constant run's (the two fixtures
-    of this module; measured in session 13: 0.49 here (1.10 against 2.26 mm), 0.47 with
+    of this module; measured: 0.49 here (1.10 against 2.26 mm), 0.47 with
     dumps every 0.05 s, 0.63 at dx = 1 mm, where the
     means of every fifth of the fill follow the constant run's times 1 - hm/Hb within
     0.2 mm, docs/plate_deck.md)."""

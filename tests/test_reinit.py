@@ -81,8 +81,8 @@ def test_a_lattice_at_rest_stays_at_rho0():
     """A periodic simple cubic lattice at rest at rho0 (3D, cubic spline, h = 1.2 dx: the
     inlet's and sphcast mould's lattice) has the kernel sum S = 1.00081 rho0. With
     reinit/lattice yes (default) reinit leaves it at rho0 (to 1e-12); with no, reinit
-    compresses it to S (found in session 10: in the 3 m/s jet at c0 = 78 m/s that is
-    11 kPa in the slot, which blew the jet up to 4 m/s)."""
+    compresses it to S (in the 3 m/s jet at c0 = 78 m/s that is 11 kPa in the slot, which
+    blows the jet up to 4 m/s)."""
     a, h = 1.0e-3, 1.2e-3
     k = 3
     i, j, l = np.meshgrid(*(np.arange(-k, k + 1),) * 3)
@@ -191,7 +191,7 @@ def test_complete_target_takes_a_lone_drop_to_rho0_at_once(rho):
     = 0.28-0.36) is relaxed at the rate 1 - G, towards max(G rho + (1 - G) rho0, rho0): after
     one step exactly that; after 10 steps within 2e-4 of rho0. The Shepard target (its own
     density, floored at rho0) lifts a drop below rho0 at THETA = 0.1 only (0.9^10 of the way left:
-    3.5 % for 900) and leaves one above it where it is (session 12: the baffle's -4.2 % drop,
+    3.5 % for 900) and leaves one above it where it is (the baffle's -4.2 % drop in docs/stability.md,
     stretched by a wall faster than that rate restores it)."""
     out = {}
     for target in ("complete", "shepard"):

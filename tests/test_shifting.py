@@ -1,6 +1,6 @@
-"""Fickian particle shifting, `fix sphcast/integrate ... shift A` (issue 5), on its two proofs:
+"""Fickian particle shifting, `fix sphcast/integrate ... shift A`, on its two proofs:
 
-- Taylor-Green at t = 2 (the issue's time): the error of the vortex is reduced, not just
+- Taylor-Green at t = 2: the error of the vortex is reduced, not just
   at t = 1 (test_taylor_green.py). 50 x 50, the shipped setup (Wendland, h = 1.5 dx,
   pb = 0, CFL 0.25), A = 6 against no shifting.
 - The free surface is not diffused: the Martin & Moyce dam break at a/dx = 20 with shift 6.
@@ -11,7 +11,7 @@
   neighbour (spray), the front and the residual column height stay where the run without
   shifting has them, and no particle gets past the wall.
 
-Mutation check (session 8): with the free-surface treatment removed from
+Mutation check: with the free-surface treatment removed from
 FixSPHCastIntegrate::shift_positions the dam-break test fails (numbers in
 docs/fix_sphcast_integrate.md, "Particle shifting")."""
 
@@ -34,7 +34,7 @@ def test_shifting_lowers_the_taylor_green_error_at_t2(record_property):
           f"without shifting, {shifted['amp_err']:+.3f} with shift 6 (peak speed "
           f"{plain['vmax_err']:+.3f} / {shifted['vmax_err']:+.3f})")
     assert plain["t"] >= 2.0 and shifted["t"] >= 2.0
-    # measured: -0.93 without, -0.15 with (session 8)
+    # measured: -0.93 without, -0.15 with
     assert abs(shifted["amp_err"]) < 0.25
     assert abs(shifted["amp_err"]) < 0.3 * abs(plain["amp_err"])
     assert abs(shifted["vmax_err"]) < 0.3 * abs(plain["vmax_err"])
@@ -90,8 +90,8 @@ def _inlet_deck(prefill: bool):
 def test_shifting_spacing_of_a_group_filled_by_an_inlet(prefill):
     """The anti-clumping weight's spacing (f_int[4]) is the group's particle spacing dx even
     when the group is empty at init, as with an inlet-filled fluid: it is found at the first
-    step with particles. Before session 13 it stayed at the fallback h/2 = 0.65 dx for the
-    whole run (the jet of the stability suite)."""
+    step with particles, not left at the fallback h/2 = 0.65 dx for the whole run (the jet
+    of the stability suite)."""
     from conftest import lmp
 
     cmds, dx = _inlet_deck(prefill)

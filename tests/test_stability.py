@@ -1,4 +1,4 @@
-"""Stability suite (issue 6) at low resolution: the cases of ``sphcast.stability`` at
+"""Stability suite at low resolution: the cases of ``sphcast.stability`` at
 ``--size ci`` (docs/stability.md has the full-size table), for sphcast and for the stock
 styles, each judged by ``sphcast.stability.judge`` from the diagnostics that
 inputs/stability/diag.lmp writes every 10 steps.
@@ -42,8 +42,9 @@ else:
 # Measured 2026-12-15 with the plugin of commit 54dec4e (a/dx = 10 dam breaks, dx = 2 mm
 # jets); criteria within a few per cent of their threshold are listed too (inlet stationary
 # 2.6 %), and the dam breaks' Adami wall may lose a particle (it did with a tank 6 a high).
-# Since walls push and never pull (e582f5f), the Adami wall loses particles in both inlet
-# cases at this size (the jet ends with a failed lammps_create_atoms); before, it did not.
+# With walls that push and never pull (fix sphcast/wall tension no, the jet deck's), the
+# Adami wall loses particles in both inlet cases at this size (the jet ends with a failed
+# lammps_create_atoms).
 _DAM = {("adami", frozenset({"lost", "inside", "rho"})), ("paper", frozenset({"rho"})),
         ("stationary", frozenset({"rho"})), ("stock", frozenset({"rho"}))}
 KNOWN: dict[tuple[str, str], set[str]] = {
@@ -75,17 +76,17 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     ("inlet", "guard"): {"lost", "rho", "energy", "progress"},
     ("jet", "buffer"): {"rho"},
     ("inlet", "buffer"): {"rho"},
-    # surface: reinit 0.02 + reinit/surface yes + c0fac 20 (session 9) has no entry: the dam
+    # surface: reinit 0.02 + reinit/surface yes + c0fac 20 has no entry: the dam
     # breaks (dambreak_T8, inviscid, mpi) must pass every criterion, and so must the inlet
-    # start-up with the buffer at this size (session 10; at dx = 1 mm it does not: 9.5 %)
+    # start-up with the buffer at this size (at dx = 1 mm it does not: 9.5 %)
     ("jet", "surface"): {"rho"},
     # shepard: guard + reinit 0.1 towards the Shepard mean density + reinit/surface yes +
-    # c0fac 20 (session 11) has no entry but the jet's: every other case must pass every
+    # c0fac 20 has no entry but the jet's: every other case must pass every
     # criterion at this size (measured 2026-12-21: 0.6 % in the dam breaks, baffle 2.4 %,
     # inlet 1.7 %); the jet at dx = 2 mm: 4.9 % at its start (t = 5 ms)
     ("jet", "shepard"): {"rho"},
     # complete: guard + reinit 0.4 towards the Shepard mean with the kernel's empty part at
-    # rho0 (reinit/target complete) + c0fac 25 (session 14) has no entry: every case must
+    # rho0 (reinit/target complete) + c0fac 25 has no entry: every case must
     # pass every criterion (measured 2026-12-22 at this size: dam breaks 0.3 %, jet 0.9 %,
     # baffle 2.5 %, inlet 0.5 %; at full size every case survives too, docs/stability.md)
 }
@@ -215,7 +216,7 @@ def test_judge_outflow_through_the_gate_is_not_lost():
     assert _judge(r)["fail_kinds"] == ["lost"]
 
 
-def test_read_diag_pads_the_files_of_earlier_sessions(tmp_path):
+def test_read_diag_pads_files_with_fewer_columns(tmp_path):
     """A diagnostics file of 16 columns (before nover, drho_bulk) or of 18 (before nout) is
     read with the missing columns as NaN (nover, drho_bulk) and 0 (nout)."""
     f = tmp_path / "d"

@@ -1,6 +1,6 @@
 """fix sphcast/surface: surface tension (CSF) of a free surface, sigma per type.
 
-The proof of issue 5: a 2D square drop (no gravity, laminar viscosity, pair sphcast with fix
+The proof: a 2D square drop (no gravity, laminar viscosity, pair sphcast with fix
 sphcast/integrate) relaxes to a circle whose inner pressure is the Laplace pressure sigma/R
 within 10 %. Besides: the curvature of a disc and of a flat surface at rest, sigma = 0 and
 types without sigma get no force, every error message, and 1 vs 2 MPI ranks."""

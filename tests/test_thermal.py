@@ -1,4 +1,4 @@
-"""fix sphcast/thermal (issue 5): conduction against erf, the solidification front against
+"""fix sphcast/thermal: conduction against erf, the solidification front against
 the two-phase Neumann solution, Newton cooling into the mould with the exact interface
 area, the energy balance, pour temperature of the inlet's new particles, restart, two MPI
 ranks, and every error message. The analytic solutions and the runs are those of

@@ -90,3 +90,24 @@ def test_reference_data_ships_with_the_package():
     for f in resources.files("sphcast").joinpath("data", "reference", "dambreak").iterdir():
         if f.name.endswith(".csv"):
             assert f.read_text().startswith("# Martin & Moyce (1952)"), f.name
+
+
+#: Development history words: "session 12", "issue 4", "issues 3 and 4".
+HISTORY = re.compile(r"\b(" + "sess" + "ion|iss" + r"ue)s? #?[0-9]+", re.I)
+
+
+def test_patterns_catch_history_words():
+    assert HISTORY.search("measured in Sess" + "ion 12 on 2 ranks")
+    assert HISTORY.search("(iss" + "ue 4's acceptance)")
+    assert not HISTORY.search("an issue with 4 ranks") and not HISTORY.search("session")
+
+
+def test_no_tracked_doc_or_source_speaks_of_its_history():
+    """The docs state what is; history lives in git and CHANGELOG.md (by version)."""
+    found = []
+    for name, text in tracked_text_files():
+        if name.startswith(".ci/") or name == "CHANGELOG.md":
+            continue
+        found += [f"{name}:{k}: {line.strip()[:100]}" for k, line in
+                  enumerate(text.splitlines(), 1) if HISTORY.search(line)]
+    assert not found, f"{len(found)} lines speak of development history:\n" + "\n".join(found[:40])

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from . import lammps as make_lammps
-from .io import public_path
+from .io import loop_time, public_path
 
 ROOT = Path(__file__).resolve().parents[2]  # the source tree when run from it
 
@@ -219,11 +219,6 @@ def write_section(out: Path, name: str, lines: list[str]) -> None:
     print(sec)
 
 
-def _loop_time(log: Path) -> float:
-    """The sum of LAMMPS' "Loop time" lines of a log (s)."""
-    return sum(float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+)", log.read_text(), re.M))
-
-
 def casting(a) -> int:
     """The plate through its case file against the plate deck: the same fill, the same
     ranks, alternated; wall time of the whole `sphcast fill` (run and pictures) and of the
@@ -251,7 +246,7 @@ def casting(a) -> int:
                     raise SystemExit(f"sphcast.bench --casting: {kind} run failed:\n"
                                      + p.stderr[-2000:])
                 wall = time.perf_counter() - t0
-                res[kind].append((wall, _loop_time(out / "log.lammps")))
+                res[kind].append((wall, loop_time(out / "log.lammps")))
                 print(f"repeat {r + 1}/{a.repeat} {kind}: {wall:.1f} s "
                       f"(LAMMPS {res[kind][-1][1]:.1f} s)", flush=True)
     med = {k: (statistics.median(w for w, _ in v), statistics.median(l for _, l in v))

@@ -288,9 +288,10 @@ def read_arrival(out: Path) -> np.ndarray:
     p = out / "wall.arrival"
     if not p.exists():
         raise FillError(f"{p}: missing (the run did not finish)")
-    lines = p.read_text().splitlines()
-    k = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
-    return np.loadtxt(lines[k + 1:], ndmin=2)
+    from .io import read_dump
+
+    d = read_dump(p)
+    return np.stack([d["id"], d["type"], d["x"], d["y"], d["z"], d["c_fill[3]"]], axis=1)
 
 
 # ---------------------------------------------------------------------------- analysis
@@ -548,7 +549,7 @@ def make_pictures(out: Path, dx: float, q: float | None = None, hb: float | None
     fig.savefig(out / "fill_curve.png", dpi=110)
     plt.close(fig)
 
-    # the mound over the ingate (issue 4: higher in the middle at t3, flatter at t4?)
+    # the mound over the ingate (higher in the middle at t3, flatter at t4?)
     mc = s["mound_curve"]
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.plot(100 * np.array(mc["plate_fraction"]), 1e3 * np.array(mc["middle_minus_sides"]),

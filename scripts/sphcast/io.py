@@ -57,26 +57,46 @@ def public_argv(argv: list[str]) -> list[str]:
 # ---------------------------------------------------------------------------- LAMMPS output
 
 
-def read_dump(path: str | os.PathLike) -> dict:
-    """One frame of a LAMMPS text dump (``dump custom``, one frame per file): a dict with
-    ``step``, ``natoms``, ``box`` ((3, 2) bounds) and one numpy array per column, named as
-    the dump names it (``id``, ``x``, ``c_fill[1]``, ...); ``id`` and ``type`` as integers."""
+def read_dump_frames(path: str | os.PathLike, sort: bool = False) -> list[dict]:
+    """Every frame of a LAMMPS text dump (``dump custom``): dicts with ``step``, ``natoms``,
+    ``box`` ((3, 2) bounds) and one numpy array per column, named as the dump names it
+    (``id``, ``x``, ``c_fill[1]``, ...; ``id`` and ``type`` as integers); ``sort``: rows in
+    id order."""
     import numpy as np
 
+    frames = []
     with open(path) as f:
-        head = [next(f) for _ in range(9)]
-        if not head[0].startswith("ITEM: TIMESTEP") or not head[8].startswith("ITEM: ATOMS"):
-            raise ValueError(f"{path}: not a LAMMPS dump frame")
-        step = int(head[1])
-        n = int(head[3])
-        box = np.array([[float(a) for a in head[5 + k].split()[:2]] for k in range(3)])
-        names = head[8].split()[2:]
-        data = np.loadtxt(f, ndmin=2, max_rows=n) if n else np.zeros((0, len(names)))
-    out = {"step": step, "natoms": n, "box": box}
-    for k, name in enumerate(names):
-        col = data[:, k]
-        out[name] = col.astype(np.int64) if name in ("id", "type") else col
-    return out
+        while True:
+            line = f.readline()
+            if not line:
+                break
+            if not line.startswith("ITEM: TIMESTEP"):
+                if line.strip():
+                    raise ValueError(f"{path}: not a LAMMPS dump (found {line.strip()[:40]!r})")
+                continue
+            head = [line] + [f.readline() for _ in range(8)]
+            if not head[8].startswith("ITEM: ATOMS"):
+                raise ValueError(f"{path}: not a LAMMPS dump frame")
+            n = int(head[3])
+            box = np.array([[float(a) for a in head[5 + k].split()[:2]] for k in range(3)])
+            names = head[8].split()[2:]
+            rows = [f.readline() for _ in range(n)]
+            data = (np.loadtxt(rows, ndmin=2) if n else np.zeros((0, len(names))))
+            if sort and n and "id" in names:
+                data = data[np.argsort(data[:, names.index("id")], kind="stable")]
+            d = {"step": int(head[1]), "natoms": n, "box": box}
+            for k, name in enumerate(names):
+                col = data[:, k]
+                d[name] = col.astype(np.int64) if name in ("id", "type") else col
+            frames.append(d)
+    if not frames:
+        raise ValueError(f"{path}: no dump frame")
+    return frames
+
+
+def read_dump(path: str | os.PathLike, sort: bool = False, frame: int = -1) -> dict:
+    """One frame (default the last) of a LAMMPS text dump; see read_dump_frames."""
+    return read_dump_frames(path, sort)[frame]
 
 
 def read_thermo(path: str | os.PathLike) -> list[tuple[list[str], list[list[float]]]]:
@@ -97,3 +117,12 @@ def read_thermo(path: str | os.PathLike) -> list[tuple[list[str], list[list[floa
             except ValueError:
                 pass
     return blocks
+
+
+def loop_time(log: str | os.PathLike) -> float:
+    """The sum of the "Loop time of ..." lines of a LAMMPS log (s): the time its runs took,
+    over every run a resumed job appended to it."""
+    import re
+
+    return sum(float(m) for m in re.findall(r"^Loop time of ([0-9.eE+-]+)",
+                                            Path(log).read_text(errors="replace"), re.M))

@@ -9,7 +9,7 @@ already there is not repeated) and scores the front three ways against Martin & 
 T = 1.19, Z = 1.44; align a simulation's clock the same way or compare the slope of Z(T)):
 
 * **aligned**: M&M's own clock, T = 1.19 at Z = 1.44, mean and max |dT|/T over the measured
-  points from Z = 1.44 on (issue 3's measure; ``cases.front_errors``);
+  points from Z = 1.44 on (the acceptance measure; ``cases.front_errors``);
 * **best shift**: the one clock shift that minimises the mean |dT|/T over the same points (the
   release instant fitted to the whole curve instead of pinned to its second point);
 * **slope**: the surge speed dZ/dT, least squares over the measured points with Z >= 1.67

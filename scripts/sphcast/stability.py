@@ -1,4 +1,4 @@
-"""Stability suite (issue 6): hard cases for sphcast and for LAMMPS' stock SPH styles.
+"""Stability suite: hard cases for sphcast and for LAMMPS' stock SPH styles.
 
     python -m sphcast.stability [--size full|ci] [--cases A,B] [--setups A,B] [--force]
                                 [--work results/stability] [--out docs] [--timeout S] [--list]
@@ -58,8 +58,8 @@ ENERGY_TOL = 0.01       # (E - E0 - E_in) / (M g L)
 DT_FLOOR = 0.1          # min dt / dt(step 0), adaptive setups
 COLUMNS = ["step", "time", "dt", "atoms", "nfluid", "drho_max", "drho_sum", "ke", "sum_my",
            "inside", "vmax", "mass", "nin", "ein", "progress", "ymax", "nover", "drho_bulk", "nout"]
-N_BASE = 16             # the columns before nover and drho_bulk (files of earlier sessions end there)
-N_OUT = 18              # the columns before nout (files of sessions 9-10 end there: no outflow)
+N_BASE = 16             # the columns before nover and drho_bulk (older diagnostics files end there)
+N_OUT = 18              # the columns before nout (diagnostics files without the outflow count end there)
 
 
 @dataclass
@@ -98,7 +98,7 @@ _SHEPARD_VARS = {"guard": "yes", "reinit": 0.1, "rsurface": "yes", "rtarget": "s
                  "c0fac": 20.0}
 
 
-# session 14: reinit towards the Shepard mean with the kernel's empty part at rho0
+# reinit towards the Shepard mean with the kernel's empty part at rho0
 # (reinit/target complete: a drop goes to rho0 at once), 0.4 per step, c0 = 25 sqrt(2gH),
 # and the guard's concave-corner rule (fix sphcast/wall guard/corners yes)
 COMPLETE = "sphcast, Adami wall, guard + corners, complete reinit 0.4, c0 x2.5"
@@ -111,10 +111,10 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
          Setup("sphcast, Adami wall, guard", "dambreak/in.dambreak",
                {"wall": "adami", "guard": "yes"}),
          Setup("sphcast, paper wall", "dambreak/in.dambreak", {"wall": "paper"}),
-         # session 9: the surface floor (drops keep rho0) and a stiffer fluid (c0 = 20 sqrt(2gH))
+         # the surface floor (drops keep rho0) and a stiffer fluid (c0 = 20 sqrt(2gH))
          Setup("sphcast, Adami wall, reinit/surface, c0 x2", "dambreak/in.dambreak",
                {"wall": "adami", "reinit": 0.02, "rsurface": "yes", "c0fac": 20.0}),
-         # session 11: reinit towards the Shepard mean density (a density filter) at 0.1 per
+         # reinit towards the Shepard mean density (a density filter) at 0.1 per
          # step, with the wall's guard (the casting deck's default)
          Setup(SHEPARD, "dambreak/in.dambreak", {"wall": "adami", **_SHEPARD_VARS}),
          Setup(COMPLETE, "dambreak/in.dambreak", {"wall": "adami", **_COMPLETE_VARS}),
@@ -127,11 +127,11 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
 def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
     extra = [Setup("sphcast, Adami wall, inlet buffer 3", deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3}),
-             # session 10: the dam break's surviving setup with the inflow buffer
+             # the dam break's surviving setup with the inflow buffer
              Setup("sphcast, Adami wall, inlet buffer 3, reinit/surface, c0 x2", deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3, "reinit": 0.02,
                     "rsurface": "yes", "c0fac": 20.0}),
-             # session 11: the same with reinit towards the Shepard mean density
+             # the same with reinit towards the Shepard mean density
              Setup("sphcast, Adami wall, inlet buffer 3, guard, Shepard reinit, c0 x2", deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3, **_SHEPARD_VARS}),
              Setup("sphcast, Adami wall, inlet buffer 3, guard + corners, complete reinit 0.4, c0 x2.5",

@@ -186,17 +186,11 @@ def newton_case(kernel: str = "cubic", nx: int = 6, ny: int = 4, htc: float = 10
 
 
 def read_dump(path: Path) -> tuple[float, dict]:
-    """The last snapshot of a LAMMPS text dump: (timestep, columns)."""
-    lines = Path(path).read_text().splitlines()
-    k = max(i for i, s in enumerate(lines) if s.startswith("ITEM: TIMESTEP"))
-    step = float(lines[k + 1])
-    n = int(lines[k + 3])
-    a = next(i for i in range(k, len(lines)) if lines[i].startswith("ITEM: ATOMS"))
-    cols = lines[a].split()[2:]
-    data = np.loadtxt(lines[a + 1:a + 1 + n], ndmin=2)
-    out = {c: data[:, i] for i, c in enumerate(cols)}
-    out["box"] = np.array([[float(v) for v in lines[k + 5 + c].split()[:2]] for c in range(3)])
-    return step, out
+    """The last snapshot of a LAMMPS text dump: (timestep, columns) (sphcast.io's reader)."""
+    from .io import read_dump as last
+
+    d = last(path)
+    return float(d["step"]), d
 
 
 def plot_plate(folder: Path, png: Path, fix: str = "therm") -> dict:

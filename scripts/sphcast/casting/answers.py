@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fill import frame_times, read_arrival, read_fill, read_frames
-from ..io import write_atomic
+from ..io import loop_time, write_atomic
 
 #: The fill-sequence instants: fractions of the casting filled.
 INSTANTS = (0.25, 0.5, 0.75, 0.95)
@@ -346,6 +346,7 @@ def make_answers(out: Path) -> dict:
     smry = {
         "case": meta["case"], "units": units, "dx": lat.dx,
         "ranks": meta.get("ranks"), "wall_s": meta.get("wall_s"),
+        "lammps_s": loop_time(out / "log.lammps"),
         "cavity_volume": lat.cavity_volume, "casting_volume": lat.casting_volume,
         "ideal_fill_time": meta["ideal_fill_time"],
         "casting_full_time": full_at,
@@ -396,27 +397,27 @@ def _pos(p, units):
 def write_report(out: Path, s: dict, meta: dict) -> None:
     u = s["units"]
     lt, lv, vm = s["last_to_fill_surface"], s["last_filled_location"], s["max_surface_speed"]
-    def f(x, fmt="{:.3f}"):
+    def f(x, fmt="{:.3f} s"):
         return "n/a" if x is None else fmt.format(x)
     lines = [
         f"# Casting report: {s['case']}",
         "",
         f"Made by: `{meta.get('command', 'sphcast fill')}` on {meta.get('date', '')}; "
         f"dx = {s['dx'] * 1e3:g} mm, {s['ranks']} rank(s), wall time "
-        f"{f(s['wall_s'], '{:.0f}')} s.",
+        f"{f(s['wall_s'], '{:.0f} s')} (LAMMPS' runs {s['lammps_s']:.0f} s).",
         "",
         "| answer | value |",
         "|---|---|",
-        f"| casting {100 * s['casting_full_fraction']:g} % full at | {f(s['casting_full_time'])} s "
+        f"| casting {100 * s['casting_full_fraction']:g} % full at | {f(s['casting_full_time'])} "
         f"(the pour's ideal time for the whole cavity: {s['ideal_fill_time']:.3f} s) |",
-        f"| cavity 99 % full at | {f(s['fill_time_99'])} s |",
+        f"| cavity 99 % full at | {f(s['fill_time_99'])} |",
         f"| last to fill, casting surface | {_pos(lt.get('position'), u)} at "
-        f"{f(lt.get('time'))} s; {s['casting_surface_never_reached']} of "
+        f"{f(lt.get('time'))}; {s['casting_surface_never_reached']} of "
         f"{s['casting_surface_particles']} surface particles never reached |",
-        f"| last filled, casting volume | {_pos(lv.get('position'), u)} at {f(lv.get('time'))} s;"
+        f"| last filled, casting volume | {_pos(lv.get('position'), u)} at {f(lv.get('time'))};"
         f" {s['casting_sites_never_filled']} of {s['casting_sites']} sites never filled |",
         f"| fastest free surface in the casting | {f(vm['value'], '{:.2f}')} m/s at "
-        f"{_pos(vm['position'], u)}, t = {f(vm['time'])} s (vcrit {s['vcrit']:g} m/s) |",
+        f"{_pos(vm['position'], u)}, t = {f(vm['time'])} (vcrit {s['vcrit']:g} m/s) |",
         f"| casting filled under risk (front faster than vcrit) | "
         f"{100 * s['risk_volume_fraction']:.0f} % of its volume |",
         f"| mass inside / injected | {s['mass_inside']:.6g} / {s['mass_injected']:.6g} kg "

@@ -121,8 +121,10 @@ def run_deck(out: Path, nranks: int, progress: bool = True, variables=None,
                 w = line.split()
                 if line.startswith("sphcast fill: tend"):
                     target = ("time", float(w[-1]))
-                elif line.startswith("sphcast fill: full") and len(w) >= 4:
-                    target = ("full", float(w[3]))
+                elif line.startswith("sphcast fill: full ") and w[3] != "at":
+                    target = ("full", float(w[3]))       # "full F tmax T"
+                elif line.startswith("sphcast fill: full at"):
+                    target = ("time", float(w[-1]))      # "full at T s, tend T2"
                 elif w and w[0] == "Step" and "Time" in w:
                     cols = {name: k for k, name in enumerate(w)}
                 elif cols and len(w) == len(cols) and w[0].isdigit() and target:
