@@ -2,8 +2,10 @@
    sphcast: fix sphcast/inlet
 
    Injects particles of one type through a patch (rectangle or disc) in a plane, e.g. the
-   top of a sprue. The patch carries a square lattice of N points, spacing dx, at the
-   offsets (i + 1/2) dx around the centre; one layer of N particles enters per
+   top of a sprue. The patch carries a square lattice of N points, spacing dx, around its
+   centre: a rectangle's n = floor(side/dx) points per side are centred, at the offsets
+   (i - (n - 1)/2) dx, i = 0..n-1; a disc's are the points ((i + 1/2) dx, (j + 1/2) dx)
+   inside its circle. One layer of N particles enters per
      T = N dx^3 / Q        (flow Q)        or        T = dx / V        (velocity V),
    with the velocity V = Q / (N dx^2) along the inflow normal n. Layer k (k = 1, 2, ...) is
    due at t_k = t0 + k T and enters at the patch plane; a layer created later, at step time
@@ -658,8 +660,8 @@ double FixSPHCastInlet::compute_vector(int n)
 
 void FixSPHCastInlet::write_restart(FILE *fp)
 {
-  // a constant rate's schedule is its origin, shifted by the holds (the 9 values of the
-  // files before session 13 mean the same); a variable rate's needs the travel state too
+  // a constant rate's schedule is its origin, shifted by the holds (the first 9 values are
+  // all it reads back); a variable rate's needs the travel state too
   const double origin = rate_var.empty() ? t_ref - s_ref / vel : t0;
   double list[12] = {origin, (double) layers_done, (double) ninjected, mass_injected,
                      0.5 * patch.size(), held, (double) nheld, (double) layers_made,
@@ -682,7 +684,7 @@ void FixSPHCastInlet::restart(char *buf)
   nheld = (bigint) list[6];
   layers_made = (bigint) list[7];
   frozen = (int) list[8];
-  if (rate_var.empty()) {    // a constant rate reads only the 9 values written before session 13
+  if (rate_var.empty()) {    // a constant rate reads only the first 9 values (a 9-value file works)
     s_ref = 0.0;
     t_ref = t0;
   } else {

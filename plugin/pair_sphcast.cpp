@@ -341,7 +341,7 @@ void PairSPHCast::init_style()
   // types that hold only wall particles (at least one atom, none outside the wall group):
   // their type pairs get a zero cutoff in init_one(), hence a zero list cutoff in LAMMPS'
   // Neighbor::init: no wall-wall pair is listed, without 'neigh_modify exclude' and its
-  // per-candidate test in every list build (docs/performance.md, session 8)
+  // per-candidate test in every list build (docs/performance.md)
   wall_only.assign(n + 1, 0);
   if (wallfix) {
     std::vector<bigint> cnt(2 * (n + 1), 0), all(2 * (n + 1), 0);

@@ -203,3 +203,27 @@ def test_thermal_case_dumps_temperature(tmp_path):
     assert 150 < th["T_min_final"] < 700 and th["fs_max"] == 0 and th["misrun"] is False
     m = meshio.read(out / "paraview" / "metal_0002.vtu")
     assert m.point_data["T"].max() <= 700 + 1e-9 and "solid_fraction" in m.point_data
+
+
+def test_resolution_study(tmp_path):
+    """--dx D1,D2 runs the case at each spacing (0.2 s here), writes resolution.md/.json
+    with every answer and the wall time per dx, and a second call reuses the finished runs."""
+    l_mould(tmp_path / "l.stl")
+    (tmp_path / "case.toml").write_text(CASE.format(q=Q, tend=0.2))
+    args = ("fill", "case.toml", "-o", "res", "--quiet", "--dx", "0.002,0.0018")
+    p = sphcast(*args, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    res = json.loads((tmp_path / "res" / "resolution.json").read_text())
+    assert [r["dx"] for r in res["rows"]] == [0.002, 0.0018]
+    for r in res["rows"]:
+        assert r["wall_s"] > 0 and r["answers"]["mass_balance"]["value"] == pytest.approx(1.0)
+        d = tmp_path / "res" / f"dx_{r['dx'] * 1e3:g}".replace(".", "p")
+        assert json.loads((d / "status.json").read_text())["state"] == "complete"
+    # the finest run is within its own spread
+    assert all(a["within_spread"] in (True, None) for a in res["rows"][-1]["answers"].values())
+    md = (tmp_path / "res" / "resolution.md").read_text()
+    assert "Made by: `sphcast fill case.toml --dx 0.002,0.0018`" in md and "| 1.8 |" in md
+    logs = {f: f.stat().st_mtime for f in (tmp_path / "res").glob("dx_*/log.lammps")}
+    assert len(logs) == 2
+    assert sphcast(*args, cwd=tmp_path).returncode == 0
+    assert {f: f.stat().st_mtime for f in logs} == logs          # nothing ran again

@@ -83,6 +83,21 @@ def lmp_command() -> list[str]:
     return [os.path.join(os.path.dirname(_lammps.__file__), "lmp")]
 
 
+def mpirun() -> str:
+    """The MPICH wheel's ``mpirun`` (beside the Python executable), or the one on PATH;
+    FileNotFoundError when there is none. Every tool that launches ranks uses this one."""
+    import shutil
+    import sys
+
+    exe = Path(sys.executable).parent / "mpirun"
+    if exe.exists():
+        return str(exe)
+    found = shutil.which("mpirun")
+    if not found:
+        raise FileNotFoundError("mpirun not found (beside the Python executable or on PATH)")
+    return found
+
+
 def lmp_env(env: dict | None = None) -> dict:
     """Environment for running the wheel's ``lmp`` binary (or ``mpirun ... lmp``) directly."""
     e = dict(os.environ if env is None else env)

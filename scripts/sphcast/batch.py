@@ -643,13 +643,12 @@ class Progress:
 
 
 def _mpirun() -> str:
-    exe = Path(sys.executable).parent / "mpirun"
-    if exe.exists():
-        return str(exe)
-    found = shutil.which("mpirun")
-    if not found:
-        raise SweepError("--np: mpirun not found (beside the Python executable or on PATH)")
-    return found
+    from . import mpirun
+
+    try:
+        return mpirun()
+    except FileNotFoundError as e:
+        raise SweepError(f"--np: {e}") from None
 
 
 def _pdeathsig() -> None:

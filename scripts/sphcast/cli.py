@@ -1,65 +1,98 @@
-"""The ``sphcast`` command line."""
+"""The ``sphcast`` command line: every tool a subcommand, registered in one table.
+
+``sphcast SUBCOMMAND --help`` gives each one's options. The report tools (bench, validate,
+refine, stability, report, thermal-check, surface-check) keep their own parsers and also run
+as ``python -m sphcast.MODULE``.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 
+#: Report tools: subcommand -> (module with main(argv), one-line help). Their arguments pass
+#: through to the module's own parser.
+REPORTS = {
+    "bench": ("sphcast.bench", "pair-loop, effect and casting benchmarks (docs/performance.md)"),
+    "validate": ("sphcast.validate", "physics cases against exact solutions (docs/validation.md)"),
+    "refine": ("sphcast.refine", "the Martin & Moyce dam break under refinement"),
+    "stability": ("sphcast.stability", "the stability suite (docs/stability.md)"),
+    "report": ("sphcast.report", "accuracy against cost per sweep (docs/accuracy-cost.md)"),
+    "thermal-check": ("sphcast.thermal_check", "fix sphcast/thermal against exact solutions"),
+    "surface-check": ("sphcast.surface_check", "fix sphcast/surface: the square drop"),
+}
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="sphcast", description=__doc__)
-    sub = p.add_subparsers(dest="cmd", required=True)
+
+def _run(a) -> int:
+    from .run import run_deck
+
+    return run_deck(a.deck, dict(a.var), log=a.log)
+
+
+def _plugin_dir(a) -> int:
+    from . import plugin_dir
+
+    print(plugin_dir())
+    return 0
+
+
+def _plate_stl(a) -> int:
+    from .plate import write_plate_stl
+
+    try:
+        dims = {k: float(v) for k, v in a.dim}
+        write_plate_stl(a.output, **dims)
+    except (ValueError, OSError) as e:
+        print(f"sphcast plate-stl: error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _module_main(module: str, func: str = "main"):
+    def call(a) -> int:
+        return getattr(importlib.import_module(module), func)(a)
+    return call
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sphcast", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True, metavar="SUBCOMMAND")
+    from .batch import add_parser as add_batch
+    from .fill import add_parser as add_fill
+    from .mould import add_parser as add_mould
+
+    add_fill(sub)
+    sub.choices["fill"].set_defaults(func=_module_main("sphcast.fill"))
+    add_mould(sub)
+    sub.choices["mould"].set_defaults(func=_module_main("sphcast.mould"))
+    add_batch(sub)
+    sub.choices["batch"].set_defaults(func=_module_main("sphcast.batch"))
     r = sub.add_parser("run", help="run a LAMMPS deck with the sphcast plugin loaded")
     r.add_argument("deck")
     r.add_argument("-var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"))
     r.add_argument("-log", default="log.lammps")
-    sub.add_parser("plugin-dir", help="print the folder holding sphcastplugin.so")
-    from .mould import add_parser as _add_mould
-
-    _add_mould(sub)
-    from .fill import add_parser as _add_fill
-
-    _add_fill(sub)
-    from .batch import add_parser as _add_batch
-
-    _add_batch(sub)
+    r.set_defaults(func=_run)
     ps = sub.add_parser("plate-stl", help="write the bottom-gated plate cavity (STL, metres)")
     ps.add_argument("-o", "--output", default="plate.stl")
     ps.add_argument("--dim", nargs=2, action="append", default=[], metavar=("NAME", "MM"),
                     help="override a named dimension in mm (see sphcast.plate.DEFAULTS)")
-    a = p.parse_args(argv)
-    if a.cmd == "plugin-dir":
-        from . import plugin_dir
+    ps.set_defaults(func=_plate_stl)
+    sub.add_parser("plugin-dir", help="print the folder holding sphcastplugin.so").set_defaults(
+        func=_plugin_dir)
+    for name, (module, helptext) in REPORTS.items():
+        sub.add_parser(name, help=helptext, add_help=False, prefix_chars="\0")
+    return p
 
-        print(plugin_dir())
-        return 0
-    if a.cmd == "run":
-        from .run import run_deck
 
-        return run_deck(a.deck, dict(a.var), log=a.log)
-    if a.cmd == "mould":
-        from .mould import main as mould_main
-
-        return mould_main(a)
-    if a.cmd == "fill":
-        from .fill import main as fill_main
-
-        return fill_main(a)
-    if a.cmd == "batch":
-        from .batch import main as batch_main
-
-        return batch_main(a)
-    if a.cmd == "plate-stl":
-        from .plate import write_plate_stl
-
-        try:
-            dims = {k: float(v) for k, v in a.dim}
-            write_plate_stl(a.output, **dims)
-        except (ValueError, OSError) as e:
-            print(f"sphcast plate-stl: error: {e}", file=sys.stderr)
-            return 1
-        return 0
-    return 1
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in REPORTS:
+        # the report tools parse their own arguments (and --help)
+        return int(importlib.import_module(REPORTS[argv[0]][0]).main(argv[1:]) or 0)
+    a = parser().parse_args(argv)
+    return a.func(a)
 
 
 if __name__ == "__main__":

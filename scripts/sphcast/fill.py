@@ -21,7 +21,6 @@ import json
 import math
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -169,12 +168,12 @@ def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1
     for k, v in vars_.items():
         cmd += ["-var", k, str(v)]
     if np_ranks > 1:
-        mpirun = Path(sys.executable).parent / "mpirun"
-        if not mpirun.exists():
-            mpirun = shutil.which("mpirun")
-            if not mpirun:
-                raise FillError("--np needs mpirun (the MPICH wheel's, beside python)")
-        cmd = [str(mpirun), "-np", str(np_ranks)] + cmd
+        from . import mpirun
+
+        try:
+            cmd = [mpirun(), "-np", str(np_ranks)] + cmd
+        except FileNotFoundError as e:
+            raise FillError(f"--np: {e}") from None
     env = lmp_env()
     env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
     bar = Progress() if progress else None

@@ -320,8 +320,9 @@ def judge(rows: np.ndarray, *, g: float, lref: float, adaptive: bool, finished: 
 
 
 def _mpirun() -> str:
-    exe = Path(sys.executable).parent / "mpirun"
-    return str(exe) if exe.exists() else "mpirun"
+    from . import mpirun
+
+    return mpirun()
 
 
 def command(case: Case, setup: Setup, size: str, diagevery: int = 10) -> list[str]:

@@ -1,9 +1,10 @@
 """Preparing, running and resuming a casting case (``sphcast fill CASE.toml``).
 
 The output folder's ``status.json`` says where a case stands: ``prepared``, ``running``,
-``interrupted`` / ``failed`` (with the reason) or ``complete``. Only a complete folder has
-``summary.json`` and ``report.md``; ``--resume`` continues an interrupted one from the newer
-of its restart files.
+``interrupted`` / ``failed`` (with the reason), ``ran`` (LAMMPS finished, the answers not
+made yet) or ``complete``. Only a complete folder has ``summary.json`` and ``report.md``;
+``--resume`` continues an interrupted one from the newer of its restart files (or, after
+``ran``, makes the answers).
 """
 
 from __future__ import annotations
@@ -82,13 +83,12 @@ def prepare(case: Case, out: Path, command: str | None = None) -> Geometry:
 
 
 def mpirun() -> str:
-    m = Path(sys.executable).parent / "mpirun"
-    if m.exists():
-        return str(m)
-    w = shutil.which("mpirun")
-    if not w:
-        raise CaseError("[run] np: more than one rank needs mpirun (the MPICH wheel's)")
-    return w
+    from .. import mpirun as find
+
+    try:
+        return find()
+    except FileNotFoundError as e:
+        raise CaseError(f"[run] np: more than one rank needs mpirun: {e}") from None
 
 
 def run_deck(out: Path, nranks: int, progress: bool = True, variables=None,
@@ -163,17 +163,21 @@ def run_with(case: Case, out: Path, nranks: int | None = None, progress: bool = 
     out = Path(out).resolve()
     np_ = nranks or case.np
     variables = {}
+    before = 0.0                 # wall time of the runs this one continues
     if resume:
         st = status(out)
         if not st:
             raise CaseError(f"--resume: {out} holds no case run (no status.json)")
         if st.get("state") == "complete":
             raise CaseError(f"--resume: {out} is complete already")
+        if st.get("state") == "ran":          # LAMMPS finished; only the answers are missing
+            return _answer(out, st.get("wall_s"), pictures)
         try:
             step, rst = newest_restart(out)
         except FillError as e:
-            raise CaseError(str(e)) from None
+            raise CaseError(f"{e} (run the case again without --resume)") from None
         variables = {"resume": "yes", "rfile": str(rst)}
+        before = st.get("wall_s", 0.0)
         print(f"sphcast fill: resuming {out} from {rst.name} (step {step})", file=sys.stderr)
     else:
         prepare(case, out, command)
@@ -184,23 +188,27 @@ def run_with(case: Case, out: Path, nranks: int | None = None, progress: bool = 
     try:
         rc = run_deck(out, np_, progress=progress, variables=variables, append=resume)
     except KeyboardInterrupt:
-        set_status(out, "interrupted", reason="interrupted by the user; sphcast fill --resume "
-                   "continues it")
+        set_status(out, "interrupted", wall_s=before + time.perf_counter() - t0,
+                   reason="interrupted by the user; sphcast fill --resume continues it")
         raise
-    wall = time.perf_counter() - t0
+    wall = before + time.perf_counter() - t0
     if rc != 0:
-        set_status(out, "failed", reason=f"LAMMPS stopped with status {rc}; see log.lammps "
-                   "(sphcast fill --resume continues from the last restart file)")
+        set_status(out, "failed", wall_s=wall, reason=f"LAMMPS stopped with status {rc}; see "
+                   "log.lammps (sphcast fill --resume continues from the last restart file)")
         raise CaseError(f"LAMMPS stopped with status {rc}; see {out / 'log.lammps'}")
-    st = status(out)
-    wall_total = wall + (st.get("wall_s", 0.0) if resume else 0.0)
-    set_status(out, "ran", wall_s=wall_total)
-    summary = {}
-    if pictures:
-        from .answers import make_answers
+    set_status(out, "ran", wall_s=wall)
+    return _answer(out, wall, pictures)
 
-        summary = make_answers(out)
-    set_status(out, "complete", wall_s=wall_total)
+
+def _answer(out: Path, wall, pictures: bool) -> dict:
+    """The answers of a run LAMMPS finished; the folder is complete once they are written
+    (without pictures it stays "ran": --pictures-only or --resume makes them)."""
+    if not pictures:
+        return {}
+    from .answers import make_answers
+
+    summary = make_answers(out)
+    set_status(out, "complete", wall_s=wall)
     return summary
 
 
@@ -241,9 +249,11 @@ def main_case(args) -> int:
         if dxs:
             case = dataclasses.replace(case, dx=dxs[0])
         if args.pictures_only:
-            from .answers import make_answers
-
-            s = make_answers(out)
+            st = status(out)
+            if st.get("state") not in ("ran", "complete"):
+                raise CaseError(f"--pictures-only: {out} holds no finished run (state "
+                                f"{st.get('state', 'none')}); --resume continues it")
+            s = _answer(out, st.get("wall_s"), True)
         else:
             s = run_with(case, out, args.np, progress=not args.quiet, resume=args.resume,
                          pictures=not args.no_pictures, command=cmd)
