@@ -300,10 +300,10 @@ def test_inviscid_dambreak_stable(visc, diff, slip, record_property):
     assert r["penetrated"] == 0
     assert np.all(np.isfinite(r["Z"])) and r["T"][-1] >= 3.0
     assert r["n_points"] >= 10
-    # Without density diffusion the front was 2.0-2.3 % late with the deck's walls that never
-    # pull on fluid in tension (fix sphcast/wall tension no; 1.3 % before that clamp); with
-    # diffusion 0.5-0.6 %. The limits for the runs without diffusion are therefore 3 % (mean)
-    # and 5 % (max; 4.0 % measured with slip no). The deck now runs tension yes.
+    # Without density diffusion the front is 2.0-2.3 % late with walls that never pull on
+    # fluid in tension (fix sphcast/wall tension no) and 1.3 % with tension yes (the deck's
+    # default); with diffusion 0.5-0.6 %. The limits for the runs without diffusion are
+    # therefore 3 % (mean) and 5 % (max; 4.0 % measured with slip no).
     limit, max_limit = (0.03, 0.05) if diff == "none" else (0.02, 0.04)
     assert r["mean_rel_err"] < limit and r["max_rel_err"] < max_limit
 

@@ -92,7 +92,7 @@ def test_reference_data_ships_with_the_package():
             assert f.read_text().startswith("# Martin & Moyce (1952)"), f.name
 
 
-#: Development history words: "session 12", "issue 4", "issues 3 and 4".
+#: Development history words: a work session or a tracker item followed by its number.
 HISTORY = re.compile(r"\b(" + "sess" + "ion|iss" + r"ue)s? #?[0-9]+", re.I)
 
 
