@@ -8,6 +8,48 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+# Two ways to LAMMPS' headers. By default the PyPI wheel (pip install "lammps[mpi]"): its
+# CMake config points at a wrong prefix, so Python says where the headers and the MPICH
+# wheel's mpi.h are. With -DSPHCAST_LAMMPS_DIR=... a site's LAMMPS (a source tree, or its
+# installed headers) and the site's MPI (FindMPI: the mpicxx on PATH or -DMPI_CXX_COMPILER);
+# the plugin is then loaded by that LAMMPS (docs/cluster.md).
+set(SPHCAST_LAMMPS_DIR "" CACHE PATH
+    "A site LAMMPS: its source tree, its src/ folder or its installed include/lammps (empty: the PyPI wheel)")
+set(SPHCAST_LAMMPS_SIZES "smallbig" CACHE STRING
+    "The integer sizes the site LAMMPS was built with (smallbig, bigbig or smallsmall; the wheel's: smallbig)")
+set_property(CACHE SPHCAST_LAMMPS_SIZES PROPERTY STRINGS smallbig bigbig smallsmall)
+if(NOT SPHCAST_LAMMPS_SIZES MATCHES "^(smallbig|bigbig|smallsmall)$")
+  message(FATAL_ERROR "sphcast: SPHCAST_LAMMPS_SIZES=${SPHCAST_LAMMPS_SIZES}: write smallbig, bigbig or smallsmall")
+endif()
+string(TOUPPER "LAMMPS_${SPHCAST_LAMMPS_SIZES}" SPHCAST_LAMMPS_SIZES_DEF)
+
+if(SPHCAST_LAMMPS_DIR)
+  set(LAMMPS_INCLUDE_DIR "")
+  foreach(_d "${SPHCAST_LAMMPS_DIR}/src" "${SPHCAST_LAMMPS_DIR}" "${SPHCAST_LAMMPS_DIR}/include/lammps")
+    if(NOT LAMMPS_INCLUDE_DIR AND EXISTS "${_d}/pair.h" AND EXISTS "${_d}/lammps.h")
+      set(LAMMPS_INCLUDE_DIR "${_d}")
+    endif()
+  endforeach()
+  if(NOT LAMMPS_INCLUDE_DIR)
+    message(FATAL_ERROR "sphcast: SPHCAST_LAMMPS_DIR=${SPHCAST_LAMMPS_DIR} holds no LAMMPS headers "
+                        "(pair.h and lammps.h in it, in its src/ or in its include/lammps)")
+  endif()
+  set(LAMMPS_SITE_VERSION "of unknown version (no version.h)")
+  if(EXISTS "${LAMMPS_INCLUDE_DIR}/version.h")
+    file(STRINGS "${LAMMPS_INCLUDE_DIR}/version.h" _sphcast_v REGEX "LAMMPS_VERSION")
+    string(REGEX REPLACE ".*\"(.*)\".*" "\\1" LAMMPS_SITE_VERSION "${_sphcast_v}")
+  endif()
+  if(NOT LAMMPS_SITE_VERSION MATCHES "Jul 2025")
+    message(WARNING "sphcast: written for LAMMPS 22 Jul 2025 (and its updates); ${LAMMPS_INCLUDE_DIR} "
+                    "is ${LAMMPS_SITE_VERSION}: the plugin interface may differ")
+  endif()
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  set(MPI_INCLUDE_DIR "${MPI_CXX_INCLUDE_DIRS}")
+  message(STATUS "sphcast: site LAMMPS ${LAMMPS_SITE_VERSION} headers ${LAMMPS_INCLUDE_DIR} (${SPHCAST_LAMMPS_SIZES})")
+  message(STATUS "sphcast: MPI headers ${MPI_INCLUDE_DIR}")
+  find_package(Python3 COMPONENTS Interpreter)    # only for the cmeel-eigen fallback
+else()
+set(SPHCAST_LAMMPS_SIZES_DEF LAMMPS_SMALLBIG)    # the wheel's
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 # The LAMMPS wheel's CMake config points at a wrong prefix: ask Python where things are.
@@ -42,6 +84,7 @@ if(NOT LAMMPS_WHEEL_VERSION MATCHES "^2025\\.7\\.22")
 endif()
 message(STATUS "sphcast: LAMMPS ${LAMMPS_WHEEL_VERSION} headers ${LAMMPS_INCLUDE_DIR}")
 message(STATUS "sphcast: MPI headers ${MPI_INCLUDE_DIR}")
+endif()
 
 # Eigen: the system's Eigen3 when found, else the cmeel-eigen wheel.
 find_package(Eigen3 3.3 QUIET NO_MODULE)
@@ -67,7 +110,7 @@ file(GLOB SPHCAST_SOURCES CONFIGURE_DEPENDS plugin/*.cpp)
 list(FILTER SPHCAST_SOURCES EXCLUDE REGEX "sphcast_capi\\.cpp$")
 add_library(sphcastplugin MODULE ${SPHCAST_SOURCES})
 target_include_directories(sphcastplugin PRIVATE plugin "${LAMMPS_INCLUDE_DIR}" "${MPI_INCLUDE_DIR}")
-target_compile_definitions(sphcastplugin PRIVATE LAMMPS_SMALLBIG LMP_PLUGIN)
+target_compile_definitions(sphcastplugin PRIVATE ${SPHCAST_LAMMPS_SIZES_DEF} LMP_PLUGIN)
 target_link_libraries(sphcastplugin PRIVATE Eigen3::Eigen)
 # -fno-math-errno and -fno-trapping-math let the pair terms vectorise (sqrt, selects) without
 # changing a value; -ffp-contract=off keeps a*b+c unfused, so every ISA gives the same bits.

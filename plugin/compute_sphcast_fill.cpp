@@ -28,7 +28,7 @@
 #include "modify.h"
 #include "neigh_list.h"
 #include "neighbor.h"
-#include "pair.h"
+#include "pair_sphcast.h"
 #include "region.h"
 #include "update.h"
 
@@ -44,7 +44,7 @@ using namespace sphcast;
 ComputeSPHCastFill::ComputeSPHCastFill(LAMMPS *lmp, int narg, char **arg) :
     Compute(lmp, narg, arg), vcrit(0.5), arrival_r(0.0), arrival_set(0), region(nullptr),
     speed_region(nullptr),
-    wallgroup(-1), wallbit(0), idx_time(-1), idx_flag(-1), h(0.0), rho0(nullptr), kernel(0), list(nullptr),
+    wallgroup(-1), wallbit(0), idx_time(-1), idx_flag(-1), h(0.0), rho0(nullptr), kernel(KernelKind::CUBIC), list(nullptr),
     pair(nullptr), acc(nullptr), nmax_acc(0), evaluated(-1), nmax(0)
 {
   const std::string cmd = "compute sphcast/fill";
@@ -121,12 +121,12 @@ void ComputeSPHCastFill::init()
 {
   const std::string cmd = "compute sphcast/fill";
   evaluated = -1;    // a new run (run 0 after set ...): evaluate again on its first step
-  Pair *pair = force->pair_match("^sphcast", 0);
+  auto *pair = dynamic_cast<PairSPHCast *>(force->pair_match("^sphcast", 0));
   if (!pair) error->all(FLERR, "{} requires pair_style sphcast", cmd);
-  int dim;
-  kernel = *(int *) pair->extract("kernel", dim);
-  h = *(double *) pair->extract("h", dim);
-  rho0 = (double *) pair->extract("rho0", dim);
+  const PairSPHCast::Model model = pair->model();
+  kernel = model.kernel;
+  h = model.h;
+  rho0 = model.rho0;
   if (!region_id.empty()) {
     region = domain->get_region_by_id(region_id);
     if (!region) error->all(FLERR, "{}: region {} does not exist", cmd, region_id);
@@ -142,7 +142,6 @@ void ComputeSPHCastFill::init()
     if (idx_time < 0 || idx_flag < 0)
       error->all(FLERR, "{}: the arrival-time storage (fix {}) is missing", cmd, fix_id);
     if (!arrival_set) {
-      auto rho0 = (double *) pair->extract("rho0", dim);
       arrival_r = 1.5 * mean_spacing(atom, wallbit, rho0, domain->dimension, world, h / 1.2);
     }
     const double cut = 2.0 * h;    // the pair's list is complete within its cutoff 2 h
@@ -252,13 +251,7 @@ void ComputeSPHCastFill::evaluate()
   }
   list = pair->list;
   if (!list) error->all(FLERR, "compute sphcast/fill: pair sphcast has no neighbour list yet");
-  if (domain->dimension == 3) {
-    if (kernel == 1) divergence<WendlandC2<3>>();
-    else divergence<CubicSpline<3>>();
-  } else {
-    if (kernel == 1) divergence<WendlandC2<2>>();
-    else divergence<CubicSpline<2>>();
-  }
+  with_kernel(kernel, domain->dimension, [&](auto k) { divergence<decltype(k)>(); });
 
   double **x = atom->x;
   double **v = atom->v;

@@ -8,6 +8,7 @@
 #define LMP_COMPUTE_SPHCAST_FILL_H
 
 #include "compute.h"
+#include "sphcast_kernels.h"
 
 #include <string>
 
@@ -40,8 +41,8 @@ class ComputeSPHCastFill : public Compute {
   std::string fix_id;      // internal fix property/atom holding the arrival times
   int idx_time, idx_flag;  // its custom per-atom vectors
   double h;                // smoothing length of pair sphcast
-  double *rho0;            // per-type rest density of pair sphcast
-  int kernel;
+  const double *rho0;      // per-type rest density of pair sphcast
+  sphcast::KernelKind kernel;
 
   class NeighList *list;   // pair sphcast's half list
   class Pair *pair;

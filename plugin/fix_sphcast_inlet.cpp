@@ -31,6 +31,8 @@
 
 #include "fix_sphcast_inlet.h"
 
+#include "fix_sphcast_integrate.h"
+#include "pair_sphcast.h"
 #include "sphcast_parse.h"
 
 #include "atom.h"
@@ -279,24 +281,19 @@ int FixSPHCastInlet::setmask()
 void FixSPHCastInlet::init()
 {
   if (!rho_given) {
-    Pair *pair = force->pair_match("^sphcast", 0);
+    auto *pair = dynamic_cast<PairSPHCast *>(force->pair_match("^sphcast", 0));
     if (!pair)
       error->all(FLERR, "Fix sphcast/inlet requires pair_style sphcast (for rho0 of type {}) "
                         "or the keyword rho", itype);
-    int dim;
-    auto rho0 = (double *) pair->extract("rho0", dim);
-    if (!rho0) error->all(FLERR, "Fix sphcast/inlet: pair sphcast does not provide rho0");
-    rho_in = rho0[itype];
+    rho_in = pair->model().rho0[itype];
     if (!(rho_in > 0.0))
       error->all(FLERR, "Fix sphcast/inlet: rho0 of type {} is not set (pair_coeff)", itype);
   }
   {
     // pair sphcast gives types that hold only wall particles a zero cutoff among themselves:
     // metal poured with such a type would feel no wall of its type
-    Pair *pair = force->pair_match("^sphcast", 0);
-    int dim;
-    auto wonly = pair ? (int *) pair->extract("wall_only", dim) : nullptr;
-    if (wonly && wonly[itype])
+    auto *pair = dynamic_cast<PairSPHCast *>(force->pair_match("^sphcast", 0));
+    if (pair && (int) pair->wall_only_types().size() > itype && pair->wall_only_types()[itype])
       error->all(FLERR,
                  "Fix sphcast/inlet: type {} holds only wall particles of fix sphcast/wall; "
                  "pour a fluid type",
@@ -547,10 +544,10 @@ bigint FixSPHCastInlet::convert()
     conv.push_back(i);
   }
   for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
-    for (const char *name : {"rho_half", "rho_star"}) {
-      int dim;
-      auto r = (double *) ifix->extract(name, dim);
-      if (!r || dim != 1) continue;
+    auto *integ = dynamic_cast<FixSPHCastIntegrate *>(ifix);
+    if (!integ) continue;
+    for (double *r : {integ->rho_half, integ->rho_star}) {
+      if (!r) continue;
       for (int i : conv)
         if (mask[i] & ifix->groupbit) r[i] = rho_in;
     }
@@ -617,10 +614,10 @@ bigint FixSPHCastInlet::create(bigint kfirst, bigint klast, double t, int asbuff
   // final_integrate reads the first, a restart or continued run the second
   if (!asbuffer)
     for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
-      for (const char *name : {"rho_half", "rho_star"}) {
-        int dim;
-        auto r = (double *) ifix->extract(name, dim);
-        if (!r || dim != 1) continue;
+      auto *integ = dynamic_cast<FixSPHCastIntegrate *>(ifix);
+      if (!integ) continue;
+      for (double *r : {integ->rho_half, integ->rho_star}) {
+        if (!r) continue;
         for (int i = nlocal_old; i < atom->nlocal; i++)
           if (mask[i] & ifix->groupbit) r[i] = rho_in;
       }

@@ -204,16 +204,13 @@ void FixSPHCastIntegrate::init()
   dtv = update->dt;
   dtf = 0.5 * update->dt;
 
-  pair = force->pair_match("^sphcast", 0);
+  pair = dynamic_cast<PairSPHCast *>(force->pair_match("^sphcast", 0));
   if (!pair) error->all(FLERR, "Fix sphcast/integrate requires pair_style sphcast");
-  int dim;
-  rho0 = (double *) pair->extract("rho0", dim);
-  c0 = (double *) pair->extract("c0", dim);
-  mu = (double *) pair->extract("mu", dim);
-  double *hp = (double *) pair->extract("h", dim);
-  if (!rho0 || !c0 || !mu || !hp)
-    error->all(FLERR, "Fix sphcast/integrate: pair sphcast does not provide rho0, c0, mu, h");
-  h = *hp;
+  const PairSPHCast::Model model = pair->model();
+  rho0 = model.rho0;
+  c0 = model.c0;
+  mu = model.mu;
+  h = model.h;
 
   if (shift_on) {
     // particle spacing from the particle volume m / rho0, averaged over the group; a group
@@ -505,8 +502,7 @@ void FixSPHCastIntegrate::reinit_density()
 
 void FixSPHCastIntegrate::shift_positions()
 {
-  int dim;
-  double **gc = (double **) pair->extract("shift/gradc", dim);
+  double **gc = pair->gradc;
   if (!gc) return;
   double **x = atom->x;
   double **v = atom->v;

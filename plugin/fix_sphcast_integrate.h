@@ -7,11 +7,13 @@
 #define LMP_FIX_SPHCAST_INTEGRATE_H
 
 #include "fix.h"
+#include "sphcast_views.h"
 
 namespace LAMMPS_NS {
 
-class FixSPHCastIntegrate : public Fix {
+class FixSPHCastIntegrate : public Fix, public sphcast::ShiftSource {
  public:
+  sphcast::ShiftView shift_view() const override { return {shift_on != 0, &shift_dx}; }
   FixSPHCastIntegrate(class LAMMPS *, int, char **);
   ~FixSPHCastIntegrate() override;
   int setmask() override;
@@ -44,17 +46,19 @@ class FixSPHCastIntegrate : public Fix {
   int size_restart(int) override { return 2; }
   int maxsize_restart() override { return 2; }
 
- protected:
-  double dtv, dtf;
+  // per atom; a fix that creates atoms between the two half steps sets them (fix sphcast/inlet)
   double *rho_half;    // rho(t + dt/2) between the two kicks (migrates with the atom)
   double *rho_star;    // the density predictor the last forces were computed with
+
+ protected:
+  double dtv, dtf;
   int have_state;      // 1 once a step was taken: setup then recomputes those same forces
   int comm_rho;        // forward comm of rho as well as vest
 
   // adaptive step
   int adaptive;
   double c_cfl, c_force, c_visc, dt_max, dt_min;
-  double *rho0, *c0, *mu;    // per type, from pair sphcast
+  const double *rho0, *c0, *mu;    // per type, from pair sphcast
   double h;
 
   // particle shifting (opt-in)
@@ -62,7 +66,7 @@ class FixSPHCastIntegrate : public Fix {
   double shift_A, shift_dx, shift_surface;
   int shift_dx_pending;    // the group was empty at init: find dx at the first step with particles
   void find_shift_dx();
-  class Pair *pair;
+  class PairSPHCast *pair;
   void shift_positions();
 
   // interior density re-initialisation (opt-in): rho relaxed towards the kernel sum

@@ -159,15 +159,10 @@ void FixSPHCastSurface::grow()
 void FixSPHCastSurface::post_force(int)
 {
   grow();
-  int dim;
-  const int kernel = *(int *) pair->extract("kernel", dim);
-  if (domain->dimension == 3) {
-    if (kernel == 1) compute_force<WendlandC2<3>, 3>();
-    else compute_force<CubicSpline<3>, 3>();
-  } else {
-    if (kernel == 1) compute_force<WendlandC2<2>, 2>();
-    else compute_force<CubicSpline<2>, 2>();
-  }
+  with_kernel(pair->model().kernel, domain->dimension, [&](auto k) {
+    using K = decltype(k);
+    compute_force<K, K::dim>();
+  });
 }
 
 /* ---------------------------------------------------------------------- */

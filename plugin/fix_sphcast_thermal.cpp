@@ -58,7 +58,7 @@ FixSPHCastThermal::FixSPHCastThermal(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), T0(700.0), init_done(0), k(90.0), wall_mode(WALL_NONE), wallgroup(-1),
     wallbit(0), Twall(0.0), htc(0.0), stop_on(1), visc_on(1), dx_user(0.0), dx(0.0),
     area_norm(0.0), H(nullptr), out(nullptr), acc(nullptr), nmax_acc(0), comm_mode(REV_HEAT),
-    elapsed(0.0), q_now(0.0), q_total(0.0), any_mush(0), vec_step(-1), pair(nullptr), kernel(0),
+    elapsed(0.0), q_now(0.0), q_total(0.0), any_mush(0), vec_step(-1), pair(nullptr), kernel(sphcast::KernelKind::CUBIC),
     dim(3)
 {
   if (!atom->rho_flag || !atom->vest_flag)
@@ -197,8 +197,7 @@ void FixSPHCastThermal::init()
   if (!pair) error->all(FLERR, "{} requires pair_style sphcast", CMD);
   if (modify->get_fix_by_style("^sphcast/thermal").size() > 1)
     error->all(FLERR, "{}: only one sphcast/thermal fix is supported", CMD);
-  int d;
-  kernel = *(int *) pair->extract("kernel", d);
+  kernel = pair->model().kernel;
   const double h = pair->h_global;
 
   if (wall_mode != WALL_NONE) {
@@ -229,10 +228,7 @@ void FixSPHCastThermal::init()
       dx = mean_spacing(atom, wallbit, pair->rho0, dim, world, -1.0);
     if (dx < 0.0) dx = h / 1.2;    // no particles at all yet: the common h = 1.2 dx
   }
-  if (dim == 3) area_norm = kernel == 1 ? lattice_norm<WendlandC2<3>>(h, dx)
-                                        : lattice_norm<CubicSpline<3>>(h, dx);
-  else area_norm = kernel == 1 ? lattice_norm<WendlandC2<2>>(h, dx)
-                               : lattice_norm<CubicSpline<2>>(h, dx);
+  area_norm = with_kernel(kernel, dim, [&](auto k) { return lattice_norm<decltype(k)>(h, dx); });
 
   if (stop_on) check_post_force_order();
   if (comm->me == 0 && wall_mode == WALL_HTC)
@@ -377,27 +373,12 @@ void FixSPHCastThermal::heat_step(double dt)
   grow_acc(1);
   q_now = 0.0;
 
-  if (dim == 3) {
-    if (kernel == 1) {
-      if (wall_mode == WALL_HTC) heat_loop<WendlandC2<3>, WALL_HTC>();
-      else if (wall_mode == WALL_PERFECT) heat_loop<WendlandC2<3>, WALL_PERFECT>();
-      else heat_loop<WendlandC2<3>, WALL_NONE>();
-    } else {
-      if (wall_mode == WALL_HTC) heat_loop<CubicSpline<3>, WALL_HTC>();
-      else if (wall_mode == WALL_PERFECT) heat_loop<CubicSpline<3>, WALL_PERFECT>();
-      else heat_loop<CubicSpline<3>, WALL_NONE>();
-    }
-  } else {
-    if (kernel == 1) {
-      if (wall_mode == WALL_HTC) heat_loop<WendlandC2<2>, WALL_HTC>();
-      else if (wall_mode == WALL_PERFECT) heat_loop<WendlandC2<2>, WALL_PERFECT>();
-      else heat_loop<WendlandC2<2>, WALL_NONE>();
-    } else {
-      if (wall_mode == WALL_HTC) heat_loop<CubicSpline<2>, WALL_HTC>();
-      else if (wall_mode == WALL_PERFECT) heat_loop<CubicSpline<2>, WALL_PERFECT>();
-      else heat_loop<CubicSpline<2>, WALL_NONE>();
-    }
-  }
+  with_kernel(kernel, dim, [&](auto k) {
+    using K = decltype(k);
+    if (wall_mode == WALL_HTC) heat_loop<K, WALL_HTC>();
+    else if (wall_mode == WALL_PERFECT) heat_loop<K, WALL_PERFECT>();
+    else heat_loop<K, WALL_NONE>();
+  });
   if (force->newton_pair) {
     comm_mode = REV_HEAT;
     comm->reverse_comm(this, 1);
@@ -560,13 +541,7 @@ template <class Kernel> void FixSPHCastThermal::image_loop()
 void FixSPHCastThermal::image_temperatures()
 {
   grow_acc(2);
-  if (dim == 3) {
-    if (kernel == 1) image_loop<WendlandC2<3>>();
-    else image_loop<CubicSpline<3>>();
-  } else {
-    if (kernel == 1) image_loop<WendlandC2<2>>();
-    else image_loop<CubicSpline<2>>();
-  }
+  with_kernel(kernel, dim, [&](auto k) { image_loop<decltype(k)>(); });
   if (force->newton_pair) {
     comm_mode = 2;
     comm->reverse_comm(this, 2);
@@ -589,13 +564,7 @@ void FixSPHCastThermal::mush_forces()
     comm->forward_comm(this);
     update_out(nlocal + atom->nghost);
     grow_acc(3);
-    if (dim == 3) {
-      if (kernel == 1) visc_loop<WendlandC2<3>>();
-      else visc_loop<CubicSpline<3>>();
-    } else {
-      if (kernel == 1) visc_loop<WendlandC2<2>>();
-      else visc_loop<CubicSpline<2>>();
-    }
+    with_kernel(kernel, dim, [&](auto k) { visc_loop<decltype(k)>(); });
     if (force->newton_pair) {
       comm_mode = REV_FORCE;
       comm->reverse_comm(this, 3);

@@ -8,6 +8,7 @@
 #define LMP_FIX_SPHCAST_THERMAL_H
 
 #include "fix.h"
+#include "sphcast_kernels.h"
 
 #include "sphcast_thermal.h"
 
@@ -88,7 +89,8 @@ class FixSPHCastThermal : public Fix {
   std::vector<ViscPart> vk_;
 
   class PairSPHCast *pair;
-  int kernel, dim;
+  sphcast::KernelKind kernel;
+  int dim;
 
   void update_out(int n);
   void heat_step(double dt);

@@ -361,21 +361,10 @@ void FixSPHCastWall::pre_force(int)
         for (int k = 0; k < 3; k++) v[i][k] = vest[i][k] = vwall[k];
   }
 
-  int dim;
-  const int kernel = *(int *) pair->extract("kernel", dim);
-  if (domain->dimension == 3) {
-    if (kgc) {
-      if (kernel == 1) interpolate<WendlandC2<3>, true>();
-      else interpolate<CubicSpline<3>, true>();
-    } else if (kernel == 1) interpolate<WendlandC2<3>, false>();
-    else interpolate<CubicSpline<3>, false>();
-  } else {
-    if (kgc) {
-      if (kernel == 1) interpolate<WendlandC2<2>, true>();
-      else interpolate<CubicSpline<2>, true>();
-    } else if (kernel == 1) interpolate<WendlandC2<2>, false>();
-    else interpolate<CubicSpline<2>, false>();
-  }
+  with_kernel(pair->model().kernel, domain->dimension, [&](auto k) {
+    if (kgc) interpolate<decltype(k), true>();
+    else interpolate<decltype(k), false>();
+  });
 }
 
 /* ----------------------------------------------------------------------

@@ -7,12 +7,13 @@
 #define LMP_FIX_SPHCAST_WALL_H
 
 #include "fix.h"
+#include "sphcast_views.h"
 
 #include <vector>
 
 namespace LAMMPS_NS {
 
-class FixSPHCastWall : public Fix {
+class FixSPHCastWall : public Fix, public sphcast::WallSource {
  public:
   FixSPHCastWall(class LAMMPS *, int, char **);
   ~FixSPHCastWall() override;
@@ -35,7 +36,11 @@ class FixSPHCastWall : public Fix {
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
-  const std::vector<int> *pair_atoms() const;
+  const std::vector<int> *pair_atoms() const override;
+  sphcast::WallView wall_view() const override
+  {
+    return {model, noslip, approach, tension, normal, vtilde};
+  }
 
   enum { MODEL_PAPER = 0, MODEL_ADAMI = 1 };
 

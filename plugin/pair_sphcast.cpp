@@ -17,7 +17,6 @@
 
 #include "pair_sphcast.h"
 
-#include "fix_sphcast_wall.h"
 
 #include "sphcast_group.h"
 #include "sphcast_kernels.h"
@@ -71,7 +70,7 @@ PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     Pair(lmp), rho0(nullptr), c0(nullptr), mu(nullptr), B(nullptr), gamma(7.0), pb(0.0),
     h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), packed_step(-1),
     kernel_kind(KERNEL_CUBIC), visc_kind(VISC_LAMINAR), visc_alpha(0.0), diff_kind(DIFF_NONE),
-    diff_delta(0.0), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr),
+    diff_delta(0.0), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr), wallsrc(nullptr),
     wall_model(0), wall_noslip(0), wall_approach(0), wall_tension(0), wallbit(0), gvec(nullptr), have_g(0)
 {
   kgc_on = tensile_on = 0;
@@ -148,9 +147,10 @@ void PairSPHCast::settings(int narg, char **arg)
   visc_alpha = 0.0;
   gamma = 7.0;
   pb = 0.0;
-  diff_kind = DIFF_NONE;
-  diff_delta = 0.0;
+  diff_kind = DIFF_MOLTENI;    // density diffusion is part of the default scheme
+  diff_delta = 0.1;
   kgc_on = tensile_on = 0;
+  warned_norm = false;
   tensile_eps = 0.2;
   tensile_n = 4;
   bool have_kernel = false;
@@ -312,11 +312,12 @@ void PairSPHCast::init_style()
   shift_on = 0;
   shift_dx_ptr = nullptr;
   for (auto &ifix : modify->get_fix_by_style("^sphcast/integrate")) {
-    int dim;
-    auto *on = (int *) ifix->extract("shift/on", dim);
-    if (on && *on) {
+    auto *src = dynamic_cast<sphcast::ShiftSource *>(ifix);
+    if (!src) continue;
+    const sphcast::ShiftView s = src->shift_view();
+    if (s.on) {
       shift_on = 1;
-      shift_dx_ptr = (double *) ifix->extract("shift/dx", dim);    // set in the fix's init()
+      shift_dx_ptr = s.dx;    // set in the fix's init()
     }
   }
   comm_reverse = std::max(shift_on ? 4 : 0, kgc_on ? 6 : 0);
@@ -326,15 +327,42 @@ void PairSPHCast::init_style()
   if (tensile_on)
     tensile_dx = mean_spacing(atom, 1, rho0, domain->dimension, world, h_global / 1.2);
 
+  // a kernel and h whose gradient is off by more than 1 % on the particles' own lattice
+  // (the mean spacing (m/rho0)^(1/d) of all particles): say what keeps it within 0.3 %
+  if (!kgc_on && !warned_norm) {    // the same on every rank: mean_spacing is collective
+    const int dim = domain->dimension;
+    const double dx = mean_spacing(atom, 1, rho0, dim, world, -1.0);
+    if (dx > 0.0) {
+      const double N = with_kernel(model().kernel, dim, [&](auto k) {
+        return gradient_normalisation<decltype(k)>(h_global, dx);
+      });
+      const char *kname = kernel_kind == KERNEL_WENDLAND ? "wendland" : "cubic";
+      const char *better = kernel_kind == KERNEL_WENDLAND ? "1.5" : (dim == 3 ? "1.6" : "1.55");
+      if (std::fabs(N - 1.0) > 0.01 && comm->me == 0)
+        error->warning(FLERR,
+                       "Pair style sphcast: kernel {} at h = {:.3g} dx (dx = {:.6g}, from the "
+                       "particles' mass and rho0) has a gradient normalisation of {:.4f} on the "
+                       "particles' lattice ({:+.1f} %): pressure gradient and div v are off by as "
+                       "much; h = {} dx keeps it within 0.3 % (or kgc yes corrects it; "
+                       "docs/pair_sphcast.md)",
+                       kname, h_global / dx, dx, N, 100.0 * (N - 1.0), better);
+      warned_norm = true;
+    }
+  }
+
   // walls: fix sphcast/wall supplies P_b (as rho_b), normals and the no-slip velocity
   wallfix = nullptr;
+  wallsrc = nullptr;
   for (auto &ifix : modify->get_fix_by_style("^sphcast/wall")) {
-    int dim;
+    auto *src = dynamic_cast<sphcast::WallSource *>(ifix);
+    if (!src) continue;
     wallfix = ifix;
-    wall_model = *(int *) ifix->extract("wall/model", dim);
-    wall_noslip = *(int *) ifix->extract("wall/noslip", dim);
-    wall_approach = *(int *) ifix->extract("wall/approach", dim);
-    wall_tension = *(int *) ifix->extract("wall/tension", dim);
+    wallsrc = src;
+    const sphcast::WallView w = src->wall_view();
+    wall_model = w.model;
+    wall_noslip = w.noslip;
+    wall_approach = w.approach;
+    wall_tension = w.tension;
     wallbit = ifix->groupbit;
   }
 
@@ -493,8 +521,7 @@ void PairSPHCast::precompute()
   };
   // with fix sphcast/wall, only the atoms the list pairs can reach: wall particles without
   // a fluid pair are never read, so idle walls cost nothing here
-  const std::vector<int> *only = wallfix ? static_cast<FixSPHCastWall *>(wallfix)->pair_atoms()
-                                         : nullptr;
+  const std::vector<int> *only = wallsrc ? wallsrc->pair_atoms() : nullptr;
   if (only)
     for (const int i : *only) pack(i);
   else
@@ -555,15 +582,15 @@ template <class Kernel, class Visc> void PairSPHCast::dispatch_shift()
 
 template <class Kernel, class Visc, class Shift> void PairSPHCast::dispatch_wall()
 {
-  int dim;
   if constexpr (!BASE_ONLY) {
-    if (!wallfix) {
+    if (!wallsrc) {
       dispatch_ev<Kernel, Visc, Shift>(NoWall());
       return;
     }
   }
-  auto normal = (const double *const *) wallfix->extract("wall/normal", dim);
-  auto vtilde = (const double *const *) wallfix->extract("wall/vtilde", dim);
+  const sphcast::WallView view = wallsrc->wall_view();
+  const double *const *normal = view.normal;
+  const double *const *vtilde = view.vtilde;
   if constexpr (!BASE_ONLY) {
     if (wall_model == 0) {
       PaperWall w;
@@ -733,20 +760,14 @@ double PairSPHCast::reinit_sums(double **ks, const int bit, const bool shepard)
 
 template <bool SHEP> double PairSPHCast::reinit_sums_k(double **ks, const int bit)
 {
-  if (domain->dimension == 3)
-    return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<3>, SHEP>(ks, bit)
-                                          : kernel_sums<CubicSpline<3>, SHEP>(ks, bit);
-  return kernel_kind == KERNEL_WENDLAND ? kernel_sums<WendlandC2<2>, SHEP>(ks, bit)
-                                        : kernel_sums<CubicSpline<2>, SHEP>(ks, bit);
+  return with_kernel(model().kernel, domain->dimension,
+                     [&](auto k) { return kernel_sums<decltype(k), SHEP>(ks, bit); });
 }
 
 double PairSPHCast::lattice_sum(const double a) const
 {
-  if (domain->dimension == 3)
-    return kernel_kind == KERNEL_WENDLAND ? lattice_sum_k<WendlandC2<3>>(a)
-                                          : lattice_sum_k<CubicSpline<3>>(a);
-  return kernel_kind == KERNEL_WENDLAND ? lattice_sum_k<WendlandC2<2>>(a)
-                                        : lattice_sum_k<CubicSpline<2>>(a);
+  return with_kernel(model().kernel, domain->dimension,
+                     [&](auto k) { return lattice_sum_k<decltype(k)>(a); });
 }
 
 template <class Kernel> double PairSPHCast::lattice_sum_k(const double a) const

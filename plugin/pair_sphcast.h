@@ -8,6 +8,9 @@
 
 #include "pair.h"
 
+#include "sphcast_kernels.h"
+#include "sphcast_views.h"
+
 #include <vector>
 
 namespace sphcast {    // the policies (sphcast_physics.h)
@@ -38,6 +41,24 @@ class PairSPHCast : public Pair {
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
 
+  // What the other sphcast styles read of the fluid model: the kernel, the one h, the
+  // per-type rest density and EOS (ntypes + 1 entries, valid after init_style)
+  struct Model {
+    sphcast::KernelKind kernel;
+    double h;
+    const double *rho0, *B, *c0, *mu;
+    double gamma, pb;
+  };
+  Model model() const
+  {
+    return {kernel_kind == KERNEL_WENDLAND ? sphcast::KernelKind::WENDLAND
+                                           : sphcast::KernelKind::CUBIC,
+            h_global, rho0, B, c0, mu, gamma, pb};
+  }
+  // per type (ntypes + 1 entries, set in init_style): every atom of the type is a wall
+  // particle of fix sphcast/wall; such type pairs are never listed
+  const std::vector<int> &wall_only_types() const { return wall_only; }
+
   // per-type fluid properties (ntypes + 1 entries), read by the sphcast fixes
   double *rho0, *c0, *mu, *B;
   double gamma, pb;
@@ -46,7 +67,7 @@ class PairSPHCast : public Pair {
   // shifting support, requested by fix sphcast/integrate shift: grad C (3) and div r (1)
   int shift_on;
   double shift_dx;        // particle spacing used in the anti-clumping weight
-  double *shift_dx_ptr;   // owned by the fix
+  const double *shift_dx_ptr;    // owned by the fix
   double **gradc;
 
   // the kernel sums of fix sphcast/integrate's reinit over this step's list, from the
@@ -104,9 +125,11 @@ class PairSPHCast : public Pair {
 
   // dummy-particle walls, supplied by fix sphcast/wall
   class Fix *wallfix;
+  sphcast::WallSource *wallsrc;
   int wall_model, wall_noslip, wall_approach, wall_tension, wallbit;
   std::vector<int> wall_only;    // per type: every atom of it is a wall particle (at init)
   bool warned_exclude = false;    // the redundant-exclusion warning, once
+  bool warned_norm = false;       // the gradient-normalisation warning, once per pair_style
 
   // g of fix gravity for the hydrostatic part of diffusion fourtakas, read as
   // fix sphcast/wall reads it (the value of the last force call at setup)

@@ -17,6 +17,8 @@
 #ifndef SPHCAST_KERNELS_H
 #define SPHCAST_KERNELS_H
 
+#include <cmath>
+
 namespace sphcast {
 
 constexpr double PI = 3.14159265358979323846;
@@ -110,6 +112,38 @@ template <int DIM> struct WendlandC2 {
 };
 
 enum class KernelKind { CUBIC = 0, WENDLAND = 1 };
+
+// The gradient's normalisation on the simple cubic lattice of spacing dx,
+//   N = -(1/dim) sum_{n != 0} dx^dim r_n dW/dr(r_n),   r_n = |n| dx,
+// the trace of sum_j V_j x_ij (x) grad_i W_ij over dim: 1 for a gradient exact on linear
+// fields. N - 1 is the relative error of the pressure gradient and of div v in the bulk.
+template <class Kernel> double gradient_normalisation(double h, double dx)
+{
+  Kernel W;
+  W.set_h(h);
+  const int n = static_cast<int>(std::ceil(2.0 * h / dx));
+  const int nz = Kernel::dim == 3 ? n : 0;
+  double s = 0.0;
+  for (int i = -n; i <= n; i++)
+    for (int j = -n; j <= n; j++)
+      for (int k = -nz; k <= nz; k++) {
+        const double r = dx * std::sqrt(double(i * i + j * j + k * k));
+        if (r > 0.0 && r < 2.0 * h) s += r * W.dwdr(r);
+      }
+  return -s * (Kernel::dim == 3 ? dx * dx * dx : dx * dx) / Kernel::dim;
+}
+
+// The one kernel switch: calls f with a default-constructed kernel of (kind, dim) (2 or 3)
+// and returns what f returns (the same type for every kernel).
+template <class F> decltype(auto) with_kernel(KernelKind kind, int dim, F &&f)
+{
+  if (kind == KernelKind::WENDLAND) {
+    if (dim == 3) return f(WendlandC2<3>{});
+    return f(WendlandC2<2>{});
+  }
+  if (dim == 3) return f(CubicSpline<3>{});
+  return f(CubicSpline<2>{});
+}
 
 }    // namespace sphcast
 

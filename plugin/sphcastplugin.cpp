@@ -7,6 +7,7 @@
 #include "lammps.h"
 
 #include "compute_sphcast_fill.h"
+#include "compute_sphcast_probe.h"
 #include "fix_sphcast_inlet.h"
 #include "fix_sphcast_integrate.h"
 #include "fix_sphcast_surface.h"
@@ -49,6 +50,11 @@ static Fix *fix_sphcast_thermal_creator(LAMMPS *lmp, int argc, char **argv)
 static Compute *compute_sphcast_fill_creator(LAMMPS *lmp, int argc, char **argv)
 {
   return new ComputeSPHCastFill(lmp, argc, argv);
+}
+
+static Compute *compute_sphcast_probe_creator(LAMMPS *lmp, int argc, char **argv)
+{
+  return new ComputeSPHCastProbe(lmp, argc, argv);
 }
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -97,5 +103,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.name = "sphcast/fill";
   plugin.info = "sphcast: casting fill metrics (fill fraction, free surface, first arrival)";
   plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_sphcast_fill_creator;
+  (*reg)(&plugin, lmp);
+
+  plugin.name = "sphcast/probe";
+  plugin.info = "sphcast: pressure, velocity and free-surface gauges by kernel interpolation";
+  plugin.creator.v2 = (lammpsplugin_factory2 *) &compute_sphcast_probe_creator;
   (*reg)(&plugin, lmp);
 }

@@ -374,3 +374,64 @@ def test_stability_sweep_judges_as_the_suite(tmp_path):
                        f'metric = {word}\n')
         p = batch(bad, "--list", timeout=60)
         assert p.returncode != 0 and "unknown metric" in p.stderr, p.stderr
+
+
+ENGINE_SWEEP = """name = "engine"
+[[group]]
+deck = "inputs/taylor_green/in.taylor_green"
+vars = { N = 16, tend = 0.02 }
+grid = { kernel = ["wendland", "cubic"] }
+[[group]]
+deck = "inputs/hydrostatic/in.hydrostatic"
+vars = { ndx = 10, steps = 100, model = "adami" }
+"""
+#: metrics that are measurements of the machine, not answers of the physics
+TIMING = {"started", "finished", "machine"}
+
+
+def answers(m: dict) -> dict:
+    return {k: v for k, v in m.items()
+            if k not in TIMING and not k.endswith("_s") and not k.startswith("ns_per_")}
+
+
+def test_submitit_engine_gives_the_local_pools_answers(tmp_path):
+    """--engine submitit-local (the Slurm path of submitit, run locally): every case scored,
+    the same metrics as the local pool to 1e-12, the same results folder (summary.csv,
+    per-case metrics.json), and a rerun through the engine starts nothing."""
+    pytest.importorskip("submitit")
+    s = tmp_path / "engine.toml"
+    s.write_text(ENGINE_SWEEP)
+    local, eng = tmp_path / "local", tmp_path / "eng"
+    p = batch(s, "--out", local, "--jobs", "2", timeout=300)
+    assert p.returncode == 0, p.stderr
+    p = batch(s, "--out", eng, "--jobs", "2", "--engine", "submitit-local", timeout=300)
+    assert p.returncode == 0, p.stderr + "".join(
+        f.read_text() for f in (eng / "cases").glob("*/worker.out"))
+    assert "3 ok, 0 failed" in p.stderr and "engine submitit-local" in p.stderr
+    a, b = case_metrics(local), case_metrics(eng)
+    assert set(a) == set(b) and len(a) == 3
+    for slug in a:
+        x, y = answers(a[slug]), answers(b[slug])
+        assert x.keys() == y.keys(), slug
+        for k in x:
+            if isinstance(x[k], float):
+                assert y[k] == pytest.approx(x[k], rel=1e-12, abs=1e-300), (slug, k)
+            elif k != "thermo":
+                assert y[k] == x[k], (slug, k)
+    assert [r["case"] for r in read_summary(eng)] == [r["case"] for r in read_summary(local)]
+    p = batch(s, "--out", eng, "--engine", "submitit-local", timeout=120)
+    assert p.returncode == 0 and "3 already finished" in p.stderr and "0 to run" in p.stderr
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--engine", "pbs"], ["--engine pbs", "unknown"]),
+    (["--engine-opt", "partition=short"], ["--engine-opt", "--engine slurm"]),
+    (["--engine", "slurm", "--engine-opt", "partition"], ["--engine-opt partition", "KEY=VALUE"]),
+])
+def test_engine_options_checked(tmp_path, args, words):
+    s = tmp_path / "engine.toml"
+    s.write_text(ENGINE_SWEEP)
+    p = batch(s, "--out", tmp_path / "x", *args)
+    assert p.returncode != 0
+    for w in words:
+        assert w in p.stderr, p.stderr

@@ -175,8 +175,9 @@ def test_casting_benchmark_writes_its_table(tmp_path):
             or r.startswith("| ratio")}
     assert set(rows) == {"plate deck", "case file", "ratio"}
     assert all(v > 0 for r in rows.values() for v in r)
-    assert rows["ratio"][1] == pytest.approx(rows["case file"][1] / rows["plate deck"][1],
-                                             abs=2e-3)
+    # the ratio is of the unrounded medians; the table prints them to 0.05 s
+    (c, d) = rows["case file"][1], rows["plate deck"][1]
+    assert (c - 0.05) / (d + 0.05) - 1e-3 <= rows["ratio"][1] <= (c + 0.05) / (d - 0.05) + 1e-3
 
 
 def sphcast_module(module, *args, cwd, timeout=1200):

@@ -45,7 +45,7 @@ PAIR2 = [  # two particles of two types (rho0 1000 and 1200, c0 10 and 30) at rh
 
 def pair_forces(visc, v1, v2):
     l = lmp()
-    for c in PAIR2 + [f"pair_style sphcast kernel cubic viscosity {visc}",
+    for c in PAIR2 + [f"pair_style sphcast kernel cubic viscosity {visc} diffusion none",
                       f"pair_coeff 1 1 1000.0 10.0 1.0e-3 {H}",
                       f"pair_coeff 2 2 1200.0 30.0 1.0e-3 {H}",
                       "velocity all set 0 0 0", f"set atom 1 vx {v1[0]} vy {v1[1]}",
@@ -133,7 +133,7 @@ def cluster(pair: str, boundary="f f p", newton="on", gravity=True, extra=()):
 def test_artificial_viscosity_conserves_linear_and_angular_momentum():
     """A central force: total force and total torque vanish (the laminar term, along v_ij,
     does not conserve angular momentum: its torque is the check that the test can fail)."""
-    pair = "pair_style sphcast kernel wendland viscosity {}"
+    pair = "pair_style sphcast kernel wendland viscosity {} diffusion none"
     torques = {}
     for visc in ("artificial 1.0", "laminar"):
         x, f, _ = cluster(pair.format(visc), gravity=False)
@@ -146,7 +146,7 @@ def test_artificial_viscosity_conserves_linear_and_angular_momentum():
 
 
 @pytest.mark.parametrize("pair", [
-    "pair_style sphcast kernel wendland viscosity artificial 0.5",
+    "pair_style sphcast kernel wendland viscosity artificial 0.5 diffusion none",
     "pair_style sphcast kernel cubic diffusion fourtakas 0.1",
     "pair_style sphcast kernel wendland viscosity artificial 0.1 diffusion fourtakas 1",
 ])

@@ -29,7 +29,7 @@ BASE = [
     "reset_atoms id sort yes",
     f"set group all sph/rho {RHO0}",
     "group metal type 1", "group wall type 2",
-    "pair_style sphcast kernel cubic",
+    "pair_style sphcast kernel cubic diffusion none",
     f"pair_coeff * * {RHO0} 10.0 1.6e-3 {H}",
     f"neighbor {0.3 * DX} bin", "neigh_modify exclude group wall wall",
     "timestep 1e-5",
@@ -164,7 +164,7 @@ def test_arrival_time_later_and_restart(tmp_path):
     l.command(f"write_restart {rs}")
     l.close()
     l2 = lmp()
-    for c in [f"read_restart {rs}", "pair_style sphcast kernel cubic",
+    for c in [f"read_restart {rs}", "pair_style sphcast kernel cubic diffusion none",
               f"pair_coeff * * {RHO0} 10.0 1.6e-3 {H}", "neigh_modify exclude group wall wall",
               f"compute fill metal sphcast/fill {V!r} wall wall", "run 0"]:
         l2.command(c)

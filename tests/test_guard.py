@@ -48,7 +48,7 @@ set group all sph/rho 1000
 group water type 1
 group wall type 2
 velocity water set {vx} {-V} 0 units box
-pair_style sphcast kernel cubic
+pair_style sphcast kernel cubic diffusion none
 pair_coeff * * 1000 10 0.001 {1.2 * DX}
 neighbor {0.5 * DX} bin
 neigh_modify every 1 delay 0 check yes exclude group wall wall
@@ -142,7 +142,7 @@ def test_guard_holds_a_concave_corner(x0, vx, V):
 def test_guard_corners_errors(words, expect):
     expect_error(["units si", "dimension 2", "atom_style sph",
                   "region box block 0 1 0 1 -0.1 0.1", "create_box 2 box",
-                  "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 0.001 0.1",
+                  "pair_style sphcast kernel cubic diffusion none", "pair_coeff * * 1000 10 0.001 0.1",
                   "group water type 1", "group wall type 2",
                   f"fix w wall sphcast/wall water {words}"], expect)
 
@@ -151,7 +151,7 @@ def test_guard_corners_errors(words, expect):
 def test_guard_bad_value(word):
     expect_error(["units si", "dimension 2", "atom_style sph",
                   "region box block 0 1 0 1 -0.1 0.1", "create_box 2 box",
-                  "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 0.001 0.1",
+                  "pair_style sphcast kernel cubic diffusion none", "pair_coeff * * 1000 10 0.001 0.1",
                   "group water type 1", "group wall type 2",
                   f"fix w wall sphcast/wall water guard {word}"],
                  ["sphcast/wall", "guard", word])

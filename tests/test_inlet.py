@@ -22,7 +22,7 @@ BOX = [
     "region box block -0.006 0.006 -0.006 0.006 -0.04 0.002", "create_box 1 box",
     f"mass 1 {RHO0 * DX**3!r}",
 ]
-PAIR = BOX + [f"pair_style sphcast kernel wendland viscosity none",
+PAIR = BOX + [f"pair_style sphcast kernel wendland viscosity none diffusion none",
               f"pair_coeff 1 1 {RHO0} {C0} 0.0 {H!r}"]
 SETUP = PAIR + [f"neighbor {0.3 * DX!r} bin", "neigh_modify every 1 delay 0 check yes",
                 f"timestep {DT!r}", "group metal type 1", "fix int metal sphcast/integrate"]
@@ -167,7 +167,7 @@ def test_restart_continues_schedule(tmp_path):
     first.command(f"write_restart {rfile}")
     first.close()
     l = lmp()
-    for c in [f"read_restart {rfile}", "pair_style sphcast kernel wendland viscosity none",
+    for c in [f"read_restart {rfile}", "pair_style sphcast kernel wendland viscosity none diffusion none",
               f"pair_coeff 1 1 {RHO0} {C0} 0.0 {H!r}", f"neighbor {0.3 * DX!r} bin",
               "neigh_modify every 1 delay 0 check yes", "fix int metal sphcast/integrate",
               f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow 2.0e-5", "run 100"]:
@@ -441,7 +441,7 @@ def test_variable_rate_restart_continues(tmp_path):
     first.command(f"write_restart {rfile}")
     first.close()
     l = lmp()
-    for c in [f"read_restart {rfile}", "pair_style sphcast kernel wendland viscosity none",
+    for c in [f"read_restart {rfile}", "pair_style sphcast kernel wendland viscosity none diffusion none",
               f"pair_coeff 1 1 {RHO0} {C0} 0.0 {H!r}", f"neighbor {0.3 * DX!r} bin",
               "neigh_modify every 1 delay 0 check yes", "fix int metal sphcast/integrate"]:
         l.command(c)

@@ -54,7 +54,7 @@ def disordered_block(dim: int, n: int, a: tuple, k: int, kgc: str, newton="on"):
         f"variable vy atom {comp[1]}".replace("v_f", dot),
         f"variable vz atom {comp[2]}".replace("v_f", dot),
         "velocity all set v_vx v_vy " + ("v_vz" if dim == 3 else "NULL") + " units box",
-        f"pair_style sphcast kernel wendland kgc {kgc}",
+        f"pair_style sphcast kernel wendland kgc {kgc} diffusion none",
         f"pair_coeff 1 1 1000.0 10.0 0.0 {1.3 * dx}", f"neighbor {0.3 * dx} bin",
         "fix int all sphcast/integrate", "timestep 1e-6", "run 0",
     ]

@@ -94,7 +94,7 @@ def test_a_lattice_at_rest_stays_at_rho0():
                   "region box block 0 0.008 0 0.008 0 0.008", "create_box 1 box",
                   "lattice sc 0.001 origin 0.5 0.5 0.5", "create_atoms 1 box",
                   "mass 1 $(1000.0*0.001^3)", "set group all sph/rho 1000.0",
-                  "pair_style sphcast kernel cubic", "pair_coeff 1 1 1000.0 10.0 0.0 0.0012",
+                  "pair_style sphcast kernel cubic diffusion none", "pair_coeff 1 1 1000.0 10.0 0.0 0.0012",
                   "neighbor 0.0003 bin",
                   f"fix int all sphcast/integrate reinit 1.0 reinit/lattice {lat}",
                   "timestep 1e-6", "run 3"]:
@@ -178,7 +178,7 @@ create_box 1 box
 create_atoms 1 single 0.01 0.01 0 units box
 mass 1 $(1000.0*0.001^2)
 set group all sph/rho {rho}
-pair_style sphcast kernel wendland
+pair_style sphcast kernel wendland diffusion none
 pair_coeff 1 1 1000.0 10.0 0.0 0.0013
 neighbor 0.0003 bin
 fix int all sphcast/integrate reinit 0.1 reinit/surface yes reinit/target {target}
@@ -269,7 +269,7 @@ create_atoms 1 region blk
 mass 1 {m}
 reset_atoms id sort yes
 set group all sph/rho 1000
-pair_style sphcast kernel cubic viscosity laminar
+pair_style sphcast kernel cubic viscosity laminar diffusion none
 pair_coeff 1 1 1000 10 0.05 {h}
 neighbor {skin} bin
 neigh_modify every 1 delay 0 check yes
@@ -328,7 +328,7 @@ create_atoms 1 region blk
 mass 1 {m}
 reset_atoms id sort yes
 set group all sph/rho 1000
-pair_style sphcast kernel cubic viscosity laminar
+pair_style sphcast kernel cubic viscosity laminar diffusion none
 pair_coeff 1 1 1000 10 0.05 {h}
 neighbor {skin} bin
 neigh_modify every 1 delay 0 check yes
@@ -434,7 +434,7 @@ def _lone_drop(extra: str):
         f"create_atoms 1 single {10.5 * dx} {0.5 * dx} 0.0 units box",
         f"mass * {RHO0 * dx * dx}", "group fluid type 1", "group wall type 2",
         f"set group all sph/rho {RHO0}", "velocity fluid set 0.0 0.5 0.0 units box",
-        "pair_style sphcast kernel cubic", f"pair_coeff * * {RHO0} {c0} 1.0e-3 {h}",
+        "pair_style sphcast kernel cubic diffusion none", f"pair_coeff * * {RHO0} {c0} 1.0e-3 {h}",
         f"neighbor {0.3 * dx} bin", "neigh_modify every 1 delay 0 check yes",
         "fix nrm all property/atom d2_nrm 3", "set group wall d2_nrm[2] 1.0",
         "fix wallbc wall sphcast/wall fluid model adami normals nrm",

@@ -8,7 +8,7 @@ from conftest import DECKS, INPUTS, expect_error, gather, lmp
 
 DECK = DECKS / "in.random_block"
 TAIL = [  # what a deck re-specifies after read_restart (pair styles carry no restart info)
-    "pair_style sphcast kernel wendland viscosity laminar",
+    "pair_style sphcast kernel wendland viscosity laminar diffusion none",
     "pair_coeff * * 1000.0 10.0 0.05 0.0013",
     "neighbor 0.0003 bin", "neigh_modify every 1 delay 0 check yes",
 ]
@@ -87,7 +87,7 @@ def test_restart_with_walls_continues_exactly(tmp_path):
     l.command(f"read_restart {rf}")
     # the deck passes c0 and h through ${...}, i.e. printed with %.15g: the same values here
     c0, h = f"{10 * 0.9 ** 0.5:.15g}", f"{1.2 * dx:.15g}"
-    for c in [f"pair_style sphcast kernel cubic", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
+    for c in [f"pair_style sphcast kernel cubic diffusion none", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
               f"neighbor {0.3 * dx} bin", "neigh_modify every 1 delay 0 check yes exclude group wall wall",
               "variable gmag equal \"(time<1.0)*0.5*(sin((time-0.5)*PI)+1.0) + (time>=1.0)\"",
               "fix grav water gravity v_gmag vector 0 -1 0",
@@ -110,7 +110,7 @@ def tank_tail(model):
     printed as it prints them (%.15g)."""
     dx = 0.9 / 12
     c0, h = f"{10 * 0.9 ** 0.5:.15g}", f"{1.2 * dx:.15g}"
-    return [f"pair_style sphcast kernel cubic", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
+    return [f"pair_style sphcast kernel cubic diffusion none", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
             f"neighbor {0.3 * dx} bin",
             "neigh_modify every 1 delay 0 check yes exclude group wall wall",
             "variable gmag equal \"(time<1.0)*0.5*(sin((time-0.5)*PI)+1.0) + (time>=1.0)\"",
@@ -154,7 +154,7 @@ def test_restart_with_inlet_200_steps(tmp_path):
         "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
         "region box block -0.006 0.006 -0.006 0.006 -0.04 0.002", "create_box 1 box",
         f"mass 1 {1000.0 * dx**3!r}"]
-    tail = [f"pair_style sphcast kernel wendland", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
+    tail = [f"pair_style sphcast kernel wendland diffusion none", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
             f"neighbor {0.3 * dx!r} bin", "neigh_modify every 1 delay 0 check yes",
             "fix grav metal gravity 9.81 vector 0 0 -1",
             "fix int metal sphcast/integrate dt/cfl 0.25",
@@ -192,7 +192,7 @@ def _inlet_buffer_deck(dx=0.001, h=0.0013, c0=10.0):
         "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
         "region box block -0.006 0.006 -0.006 0.006 -0.04 0.006", "create_box 1 box",
         f"mass 1 {1000.0 * dx**3!r}"]
-    tail = ["pair_style sphcast kernel wendland", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
+    tail = ["pair_style sphcast kernel wendland diffusion none", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
             f"neighbor {0.3 * dx!r} bin", "neigh_modify every 1 delay 0 check yes",
             "fix grav metal gravity 9.81 vector 0 0 -1",
             "fix int metal sphcast/integrate dt/cfl 0.25",
@@ -247,7 +247,7 @@ def test_atoms_created_between_runs_continue_from_their_density():
               "atom_modify map array", "region box block -0.01 0.01 -0.01 0.01 -0.01 0.01",
               "create_box 1 box", "lattice sc 0.001", "region blk block -0.003 0.003 -0.003 "
               "0.003 -0.003 0.003 units box", "create_atoms 1 region blk", "mass 1 1e-6",
-              "set group all sph/rho 1000", "pair_style sphcast kernel wendland",
+              "set group all sph/rho 1000", "pair_style sphcast kernel wendland diffusion none",
               "pair_coeff 1 1 1000.0 10.0 1e-3 0.0013", "neighbor 0.0003 bin",
               "fix int all sphcast/integrate", "timestep 2e-5", "run 20",
               "create_atoms 1 single 0.0045 0 0 units box", "set atom 344 sph/rho 1003",

@@ -73,7 +73,7 @@ def _inlet_deck(prefill: bool):
         "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
         "region box block -0.006 0.006 -0.006 0.006 -0.03 0.002", "create_box 1 box",
         f"mass 1 {1000.0 * dx**3!r}",
-        "pair_style sphcast kernel wendland viscosity none",
+        "pair_style sphcast kernel wendland viscosity none diffusion none",
         f"pair_coeff 1 1 1000.0 10.0 0.0 {h!r}",
         f"neighbor {0.3 * dx!r} bin", "neigh_modify every 1 delay 0 check yes",
         f"timestep {0.25 * h / 10.0!r}",

@@ -102,7 +102,7 @@ def _box(region: str | None, boundary: str = "f f p", dx: float = 5.0e-5, hfac: 
         f"region box block -1e-3 1e-3 -1e-3 1e-3 {-0.5 * dx} {0.5 * dx} units box",
         f"create_box {ntypes} box", *create, f"mass * {1000 * dx * dx}",
         "reset_atoms id sort yes", "set group all sph/rho 1000",
-        "pair_style sphcast kernel wendland", f"pair_coeff * * 1000 15 0.5 {h}",
+        "pair_style sphcast kernel wendland diffusion none", f"pair_coeff * * 1000 15 0.5 {h}",
         f"neighbor {0.3 * dx} bin",
     ]
 
@@ -237,7 +237,7 @@ BOX = [
     "lattice sq 0.001 origin 0.5 0.5 0", "create_atoms 1 box", "mass * 1.0e-3",
     "set group all sph/rho 1000.0",
 ]
-PAIR = BOX + ["pair_style sphcast kernel wendland", "pair_coeff * * 1000 10 1e-3 0.0012"]
+PAIR = BOX + ["pair_style sphcast kernel wendland diffusion none", "pair_coeff * * 1000 10 1e-3 0.0012"]
 
 ERROR_CASES = [
     ("fix st all sphcast/surface", ["fix sphcast/surface", "missing"]),

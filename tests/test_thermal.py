@@ -91,7 +91,7 @@ def test_interface_area_exact_3d(kernel, hfac):
               "region rw block -0.003 0 INF INF INF INF units box",
               "create_atoms 1 region rm", "create_atoms 2 region rw", "mass * 1.0e-6",
               "set group all sph/rho 1000", "group metal type 1", "group wall type 2",
-              f"pair_style sphcast kernel {kernel}", f"pair_coeff * * 1000 10 0.01 {hfac * 1e-3}",
+              f"pair_style sphcast kernel {kernel} diffusion none", f"pair_coeff * * 1000 10 0.01 {hfac * 1e-3}",
               "neighbor 0.0003 bin", "neigh_modify exclude type 2 2", "timestep 1e-3",
               "fix th metal sphcast/thermal pour 100 k 100 cp 1000 latent 0 liquidus -1000 "
               "solidus -1000 stop none viscosity none wall wall 0 100", "run 1"]:
@@ -218,7 +218,7 @@ def test_restart_continues_exactly(tmp_path):
     l.command(f"write_restart {rf}")
     l.close()
     l = lmp()
-    for c in [f"read_restart {rf}", "pair_style sphcast kernel cubic",
+    for c in [f"read_restart {rf}", "pair_style sphcast kernel cubic diffusion none",
               "pair_coeff * * 1000.0 10.0 0.01 0.0012", "neighbor 0.0003 bin",
               "neigh_modify every 1 delay 0 check yes exclude type 2 2",
               "variable T0 atom 1.0e6",    # must not be used again: the start field is set
@@ -271,7 +271,7 @@ BASE = ["units si", "dimension 2", "atom_style sph", "boundary f p p",
         "lattice sq 0.001 origin 0.5 0.5 0", "create_atoms 1 box", "mass * 1.0e-3",
         "set group all sph/rho 1000", "region rw block 0 0.002 INF INF INF INF units box",
         "set region rw type 2", "group metal type 1", "group wall type 2",
-        "pair_style sphcast kernel cubic", "pair_coeff * * 1000 10 0.01 0.0012", "neighbor 0.0003 bin"]
+        "pair_style sphcast kernel cubic diffusion none", "pair_coeff * * 1000 10 0.01 0.0012", "neighbor 0.0003 bin"]
 FIX = "fix th metal sphcast/thermal "
 
 CTOR_ERRORS = [

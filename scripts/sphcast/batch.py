@@ -24,7 +24,6 @@ import os
 import re
 import shutil
 import signal
-import subprocess
 import sys
 import threading
 import time
@@ -651,16 +650,6 @@ def _mpirun() -> str:
         raise SweepError(f"--np: {e}") from None
 
 
-def _pdeathsig() -> None:
-    """In the child before exec: die with the batch (Linux prctl PR_SET_PDEATHSIG)."""
-    try:
-        import ctypes
-
-        ctypes.CDLL(None).prctl(1, signal.SIGKILL)
-    except Exception:
-        pass
-
-
 def _short_vars(c: Case, varying: set[str]) -> str:
     return " ".join(f"{k}={v}" for k, v in c.vars.items() if k in varying)
 
@@ -739,7 +728,8 @@ def _tail(path: Path, n: int = 20) -> list[str]:
 
 def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: int = 1,
               timeout: float | None = None, retry_errors: bool = False, quiet: bool = False,
-              list_only: bool = False) -> int:
+              list_only: bool = False, engine: str = "local",
+              engine_opts: list[str] | None = None) -> int:
     name, desc, cases = load_sweep(sweep)
     if np_ < 1:
         raise SweepError(f"--np {np_}: must be at least 1")
@@ -747,11 +737,13 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
         raise SweepError(f"--jobs {jobs}: must be at least 1")
     varying = {k for k in {k for c in cases for k in c.vars}
                if len({c.vars.get(k) for c in cases}) > 1}
+    from .engines import EngineError, make_engine
+
     if list_only:
         for c in cases:
             print(f"{c.slug}  {c.deck}  " + " ".join(f"{k}={v}" for k, v in c.vars.items()))
         return 0
-    if jobs is None:
+    if jobs is None and engine != "slurm":
         try:
             cores = len(os.sched_getaffinity(0))
         except AttributeError:
@@ -759,6 +751,10 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
         jobs = max(1, cores // np_)
     launcher = [_mpirun(), "-np", str(np_)] if np_ > 1 else []
     outdir = (Path(out) if out else Path("results") / name).absolute()
+    try:
+        runner = make_engine(engine, outdir, np_, timeout, engine_opts)
+    except EngineError as e:
+        raise SweepError(str(e)) from None
     cdir = outdir / "cases"
     cdir.mkdir(parents=True, exist_ok=True)
     write_atomic(outdir / "sweep.toml", Path(sweep).read_text())
@@ -778,6 +774,8 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
             if m is not None:
                 mf.unlink()
         todo.append(c)
+    if jobs is None:    # slurm: every case queued at once, the cluster schedules them
+        jobs = max(1, len(todo))
 
     def write_summary():
         write_atomic(outdir / "summary.csv", summary_csv(cases, metrics))
@@ -788,7 +786,8 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
     if not quiet:
         print(f"{PROG}: {name}: {len(cases)} cases, {len(cases) - len(todo)} already finished "
               f"in {outdir}; {len(todo)} to run, {min(jobs, max(len(todo), 1))} at a time"
-              + (f" on {np_} MPI ranks each" if np_ > 1 else ""), file=sys.stderr)
+              + (f" on {np_} MPI ranks each" if np_ > 1 else "")
+              + (f", engine {engine}" if engine != "local" else ""), file=sys.stderr)
     write_summary()
 
     import sphcast
@@ -801,11 +800,11 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
     if np_ > 1:
         env = sphcast.lmp_env(env)
 
-    running: dict[str, tuple[subprocess.Popen, Case, float, object]] = {}
+    running: dict[str, tuple[object, Case, float]] = {}
     queue = list(todo)
     relaunched: set[str] = set()
 
-    def finish(c: Case, p: subprocess.Popen, status_if_missing: str, why: str) -> None:
+    def finish(c: Case, p, status_if_missing: str, why: str) -> None:
         d = cdir / c.slug
         mf = d / "metrics.json"
         if mf.exists():
@@ -838,13 +837,6 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
                        f"{m.get('message', '')}")
         write_summary()
 
-    def kill(p: subprocess.Popen) -> None:
-        try:
-            os.killpg(p.pid, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
-        p.wait()
-
     def on_term(signum, frame):
         raise KeyboardInterrupt
 
@@ -855,25 +847,20 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
                 c = queue.pop(0)
                 d = cdir / c.slug
                 _prepare(d, c)
-                fout = open(d / "worker.out", "w")
                 cmd = launcher + [sys.executable, "-m", "sphcast.batch", "--worker", str(d)]
-                p = subprocess.Popen(cmd, cwd=d, env=env, stdin=subprocess.DEVNULL, stdout=fout,
-                                     stderr=subprocess.STDOUT, start_new_session=True,
-                                     preexec_fn=_pdeathsig)
-                running[c.slug] = (p, c, time.monotonic(), fout)
+                running[c.slug] = (runner.start(cmd, d, env, d / "worker.out"), c,
+                                   time.monotonic())
             prog.running = len(running)
             prog.draw()
             time.sleep(0.05)
-            for slug, (p, c, t0, fout) in list(running.items()):
+            for slug, (p, c, t0) in list(running.items()):
                 rc = p.poll()
                 if rc is None and timeout and time.monotonic() - t0 > timeout:
-                    kill(p)
-                    fout.close()
+                    p.kill()
                     del running[slug]
                     prog.running = len(running)
                     finish(c, p, "timeout", f"killed after the --timeout of {timeout:g} s")
                 elif rc is not None:
-                    fout.close()
                     del running[slug]
                     prog.running = len(running)
                     if (rc == 0 and slug not in relaunched
@@ -891,9 +878,8 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
                         continue
                     finish(c, p, "error", f"worker exited with code {rc} without metrics")
     except KeyboardInterrupt:
-        for p, c, t0, fout in running.values():
-            kill(p)
-            fout.close()
+        for p, c, t0 in running.values():
+            p.kill()
         prog.close()
         print(f"{PROG}: interrupted; {len(running)} running case(s) will be redone on rerun",
               file=sys.stderr)
@@ -925,6 +911,14 @@ def _arguments(p) -> None:
     p.add_argument("--list", action="store_true", dest="list_only",
                    help="print the cases (folder name, deck, variables) and stop")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
+    p.add_argument("--engine", default="local",
+                   help="where the cases run: local (a pool of processes here, the default), "
+                        "slurm (a Slurm job per case, through submitit), submitit-local "
+                        "(submitit's local executor: the engine path without a cluster)")
+    p.add_argument("--engine-opt", action="append", default=[], metavar="KEY=VALUE",
+                   dest="engine_opts",
+                   help="with --engine slurm: a submitit Slurm parameter without its slurm_ "
+                        "prefix (partition=short, time=60, account=...); repeatable")
 
 
 def add_parser(sub) -> None:
@@ -937,7 +931,8 @@ def main(args) -> int:
     try:
         return run_sweep(args.sweep, out=args.out, jobs=args.jobs, np_=args.np_,
                          timeout=args.timeout, retry_errors=args.retry_errors,
-                         quiet=args.quiet, list_only=args.list_only)
+                         quiet=args.quiet, list_only=args.list_only, engine=args.engine,
+                         engine_opts=args.engine_opts)
     except SweepError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2

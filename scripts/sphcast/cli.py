@@ -1,7 +1,7 @@
 """The ``sphcast`` command line: every tool a subcommand, registered in one table.
 
 ``sphcast SUBCOMMAND --help`` gives each one's options. The report tools (bench, validate,
-refine, stability, report, thermal-check, surface-check) keep their own parsers and also run
+refine, stability, report, thermal-check, surface-check, ab-check) keep their own parsers and also run
 as ``python -m sphcast.MODULE``.
 """
 
@@ -21,6 +21,7 @@ REPORTS = {
     "report": ("sphcast.report", "accuracy against cost per sweep (docs/accuracy-cost.md)"),
     "thermal-check": ("sphcast.thermal_check", "fix sphcast/thermal against exact solutions"),
     "surface-check": ("sphcast.surface_check", "fix sphcast/surface: the square drop"),
+    "ab-check": ("sphcast.abcheck", "two plugin builds give the same answers (plate, dam break)"),
 }
 
 
