@@ -1,6 +1,9 @@
 /* -*- c++ -*- ----------------------------------------------------------
    sphcast: fix sphcast/wall, dummy-particle walls whose pressure is interpolated from the
    fluid by CSPM (Shepard) with the hydrostatic Taylor term. See docs/fix_sphcast_wall.md.
+   Three files: fix_sphcast_wall.cpp (the wall pressure, the pairs, communication and
+   restart), fix_sphcast_wall_lattice.cpp (the wall lattice, normals and surface layer),
+   fix_sphcast_wall_guard.cpp (the penetration guard).
 ------------------------------------------------------------------------- */
 
 #ifndef LMP_FIX_SPHCAST_WALL_H
@@ -43,6 +46,9 @@ class FixSPHCastWall : public Fix, public sphcast::WallSource {
   }
 
   enum { MODEL_PAPER = 0, MODEL_ADAMI = 1 };
+  // what pack/unpack_forward_comm and pack/unpack_reverse_comm move
+  enum { COMM_NORMALS = 0, COMM_STATE = 1 };
+  enum { REV_SUMS = 0, REV_GUARD = 1 };
 
  protected:
   int fluidgroup, fluidbit;

@@ -228,3 +228,26 @@ def test_resolution_study(tmp_path):
     assert len(logs) == 2
     assert sphcast(*args, cwd=tmp_path).returncode == 0
     assert {f: f.stat().st_mtime for f in logs} == logs          # nothing ran again
+
+
+def test_pair_and_scaling_benchmarks_write_their_tables(tmp_path):
+    """python -m sphcast.bench (the pair table) and --scaling at a toy size write well-formed
+    tables (no assertion on any time: speed lives in docs/performance.md)."""
+    out = tmp_path / "perf.md"
+    p = sphcast_module("sphcast.bench", "--n", "8", "--repeat", "1", "--steps", "2",
+                       "--out", str(out), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    text = out.read_text()
+    rows = [r for r in text.splitlines() if r.startswith("| ") and "ratio" not in r
+            and not r.startswith("|---")]
+    assert len(rows) == 3 and rows[0].startswith("| stock")
+    assert all(len(r.split("|")) == 7 and float(r.split("|")[5]) > 0 for r in rows)
+    p = sphcast_module("sphcast.bench", "--scaling", "--sizes", "6,8", "--repeat", "1",
+                       "--steps", "2", "--out", str(out), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    text = out.read_text()
+    assert text.count("<!-- scaling -->") == 1 and "<!-- /scaling -->" in text
+    sec = text.split("<!-- scaling -->")[1]
+    rows = [r for r in sec.splitlines() if r.startswith("| ") and not r.startswith("| particles")]
+    assert [r.split("|")[1].strip() for r in rows] == ["216", "512"]
+    assert all(float(r.split("|")[4]) > 0 for r in rows) and "spread" in sec

@@ -9,9 +9,9 @@ adaptive step above 0.1 of the acoustic step at rest, and the flow where it shou
 
 Some setups do not meet every criterion at this resolution. KNOWN lists what each of them
 misses, as measured with ``python -m sphcast.stability --size ci``. Such a run fails its test
-if it misses anything else; if it misses only what KNOWN says, it is an xfail. A run that is
-not in KNOWN must pass every criterion. Once a setup is fixed, its XPASS in the summary says
-that its KNOWN entry can go.
+if it misses anything else, and also if it meets a criterion KNOWN says it misses (the entry
+must then be updated: the list cannot go stale); if it misses exactly what KNOWN says, it is
+an xfail. A run that is not in KNOWN must pass every criterion.
 The checks themselves are tested on synthetic rows (each criterion can fail), and on a real
 run that blows up (stock sph/taitwater with alpha = 0).
 """
@@ -39,13 +39,15 @@ else:
 # (case, setup word) -> the criteria it misses at --size ci. Setup words: adami, paper,
 # stationary (sphcast with stock sph/stationary walls), stock, buffer (adami with the inlet's
 # inflow buffer), guard (adami with fix sphcast/wall guard yes).
-# Measured 2026-12-15 with the plugin of commit 54dec4e (a/dx = 10 dam breaks, dx = 2 mm
-# jets); criteria within a few per cent of their threshold are listed too (inlet stationary
-# 2.6 %), and the dam breaks' Adami wall may lose a particle (it did with a tank 6 a high).
+# Measured 2026-12-22 (a/dx = 10 dam breaks, dx = 2 mm jets; the test is strict both ways,
+# so every entry is what the current code misses, no more and no less): since the
+# 2026-12-15 measurement (commit 54dec4e) the Adami wall no longer loses a particle or lets
+# one inside in the dam breaks and the inlet start-up, the guarded jet runs to its end, and
+# the inlet with stock sph/stationary walls stays within 3 % of rho0.
 # With walls that push and never pull (fix sphcast/wall tension no, the jet deck's), the
 # Adami wall loses particles in both inlet cases at this size (the jet ends with a failed
 # lammps_create_atoms).
-_DAM = {("adami", frozenset({"lost", "inside", "rho"})), ("paper", frozenset({"rho"})),
+_DAM = {("adami", frozenset({"rho"})), ("paper", frozenset({"rho"})),
         ("stationary", frozenset({"rho"})), ("stock", frozenset({"rho"}))}
 KNOWN: dict[tuple[str, str], set[str]] = {
     **{(case, w): set(k) for case in ("dambreak_T8", "mpi") for w, k in _DAM},
@@ -57,23 +59,22 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     ("baffle", "paper"): {"inside", "rho"},
     ("baffle", "stationary"): {"rho"},
     ("baffle", "stock"): {"rho"},
-    ("inviscid", "adami"): {"lost", "inside", "rho"},
+    ("inviscid", "adami"): {"rho"},
     ("inviscid", "paper"): {"rho"},
     ("inviscid", "stationary"): {"rho"},
     ("inviscid", "stock"): {"lost", "inside", "rho", "energy"},
-    ("inlet", "adami"): {"lost", "inside", "rho", "energy", "progress"},
+    ("inlet", "adami"): {"rho", "energy", "progress"},
     ("inlet", "paper"): {"rho", "energy"},
-    ("inlet", "stationary"): {"rho", "progress"},
+    ("inlet", "stationary"): {"progress"},
     ("inlet", "stock"): {"rho", "progress"},
-    # guard: the Adami wall with fix sphcast/wall guard yes (measured 2026-12-15): nothing
-    # inside a wall and nothing lost in the dam breaks, the jet and the baffle; the jet still
-    # blows up (a density runaway, not a wall crossing) and the inlet still loses 6 particles
+    # guard: the Adami wall with fix sphcast/wall guard yes: nothing inside a wall and
+    # nothing lost in any case; the jet's density and energy still run away
     ("dambreak_T8", "guard"): {"rho"},
     ("mpi", "guard"): {"rho"},
-    ("jet", "guard"): {"run", "rho", "energy"},
+    ("jet", "guard"): {"rho", "energy"},
     ("baffle", "guard"): {"rho"},
     ("inviscid", "guard"): {"rho"},
-    ("inlet", "guard"): {"lost", "rho", "energy", "progress"},
+    ("inlet", "guard"): {"rho", "energy", "progress"},
     ("jet", "buffer"): {"rho"},
     ("inlet", "buffer"): {"rho"},
     # surface: reinit 0.02 + reinit/surface yes + c0fac 20 has no entry: the dam
@@ -129,6 +130,11 @@ def test_case(run, tmp_path):
     unexpected = missed - known
     assert not unexpected, (f"{name}, {label}: {'; '.join(r['fails'])} "
                             f"(expected at most {sorted(known) or 'nothing'}): {r['message']}")
+    # strict: a criterion KNOWN says this setup misses, and that it now meets, fails the test
+    # until its KNOWN entry is updated, so the list cannot go stale
+    fixed = known - missed
+    assert not fixed, (f"{name}, {label} now meets {sorted(fixed)}: take them out of its "
+                       f"KNOWN entry (it still misses {sorted(missed) or 'nothing'})")
     if missed:
         pytest.xfail(f"known at this resolution: {'; '.join(r['fails'])}")
 

@@ -277,6 +277,41 @@ def casting(a) -> int:
     return 0
 
 
+def scaling(a) -> int:
+    """Cost per particle-step against N: the block at each --sizes, both styles, alternated."""
+    sizes = [int(n) for n in a.sizes.split(",")]
+    kern = a.kernels.split(",")[0]
+    res: dict[tuple[str, int], list[float]] = {}
+    nat: dict[int, int] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(a.repeat):
+            for n in sizes:
+                for st in ("stock", "sphcast"):
+                    t, natoms, _, _ = run_once(st, n, a.steps, kern, a.hfac, tmp)
+                    nat[n] = natoms
+                    res.setdefault((st, n), []).append(t / (a.steps * natoms) * 1e9)
+                    print(f"repeat {r + 1}/{a.repeat} n={n} {st:8s} "
+                          f"{res[(st, n)][-1]:.1f} ns per particle-step", flush=True)
+    med = {k: statistics.median(v) for k, v in res.items()}
+    lines = ["<!-- scaling -->", "## Cost per particle-step against the number of particles", "",
+             f"The block of the pair benchmark at {', '.join(f'{n}^3' for n in sizes)} particles "
+             f"(h = {a.hfac} dx, `kernel {kern}` against stock), {a.steps} steps, 1 rank, median "
+             f"of {a.repeat}, the sizes and styles alternated. LAMMPS' Pair time per "
+             "particle-step; the spread is the largest over the smallest.", "",
+             "| particles | stock (ns) | sphcast (ns) | ratio |", "|---|---|---|---|"]
+    for n in sizes:
+        lines.append(f"| {nat[n]:,} | {med[('stock', n)]:.1f} | {med[('sphcast', n)]:.1f} | "
+                     f"{med[('sphcast', n)] / med[('stock', n)]:.2f} |")
+    for st in ("stock", "sphcast"):
+        v = [med[(st, n)] for n in sizes]
+        lines.append(f"\n{st}: spread {max(v) / min(v):.2f} over the sizes.")
+    lines += ["", f"Machine: {platform.machine()}, {os.cpu_count()} cores, measured "
+              f"{time.strftime('%Y-%m-%d')}. Made by: `python -m sphcast.bench --scaling "
+              f"--sizes {a.sizes} --repeat {a.repeat} --steps {a.steps}`.", "<!-- /scaling -->"]
+    write_section(Path(a.out), "scaling", lines)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=46, help="particles per side (46^3 = 97,336)")
@@ -297,7 +332,12 @@ def main(argv=None) -> int:
                     help="the plate's case file against its deck (--tend, --repeat, --np)")
     ap.add_argument("--tend", type=float, default=2.3545, help="--casting: simulated time (s)")
     ap.add_argument("--np", type=int, default=2, help="--casting: MPI ranks")
+    ap.add_argument("--scaling", action="store_true",
+                    help="cost per particle-step of the block at each --sizes")
+    ap.add_argument("--sizes", default="20,40,60", help="--scaling: particles per side")
     a = ap.parse_args(argv)
+    if a.scaling:
+        return scaling(a)
     if a.effects:
         return effects(a)
     if a.casting:
