@@ -328,7 +328,9 @@ void PairSPHCast::init_style()
     tensile_dx = mean_spacing(atom, 1, rho0, domain->dimension, world, h_global / 1.2);
 
   // a kernel and h whose gradient is off by more than 1 % on the particles' own lattice
-  // (the mean spacing (m/rho0)^(1/d) of all particles): say what keeps it within 0.3 %
+  // (the mean spacing (m/rho0)^(1/d) of all particles): say what to use instead, an h whose
+  // support 2h stays within the usual 3 wall layers (a larger support reaches past them and
+  // the fluid leaks: cubic at 1.6 dx in the 3D tank, docs/pair_sphcast.md)
   if (!kgc_on && !warned_norm) {    // the same on every rank: mean_spacing is collective
     const int dim = domain->dimension;
     const double dx = mean_spacing(atom, 1, rho0, dim, world, -1.0);
@@ -337,14 +339,16 @@ void PairSPHCast::init_style()
         return gradient_normalisation<decltype(k)>(h_global, dx);
       });
       const char *kname = kernel_kind == KERNEL_WENDLAND ? "wendland" : "cubic";
-      const char *better = kernel_kind == KERNEL_WENDLAND ? "1.5" : (dim == 3 ? "1.6" : "1.55");
+      const char *better = kernel_kind == KERNEL_WENDLAND
+          ? "h = 1.5 dx keeps it within 0.3 %"
+          : (dim == 3 ? "h = 1.3 dx keeps it within 0.7 % (or kernel wendland at 1.5 dx)"
+                      : "h = 1.25 dx keeps it within 0.1 % (or kernel wendland at 1.5 dx)");
       if (std::fabs(N - 1.0) > 0.01 && comm->me == 0)
         error->warning(FLERR,
                        "Pair style sphcast: kernel {} at h = {:.3g} dx (dx = {:.6g}, from the "
                        "particles' mass and rho0) has a gradient normalisation of {:.4f} on the "
                        "particles' lattice ({:+.1f} %): pressure gradient and div v are off by as "
-                       "much; h = {} dx keeps it within 0.3 % (or kgc yes corrects it; "
-                       "docs/pair_sphcast.md)",
+                       "much; {}, or kgc yes corrects it (docs/pair_sphcast.md)",
                        kname, h_global / dx, dx, N, 100.0 * (N - 1.0), better);
       warned_norm = true;
     }

@@ -57,7 +57,8 @@ def test_default_diffusion_is_molteni_0p1():
     ("wendland", 2, 1.5, False, None),       # the dam-break deck's setup
     ("wendland", 3, 1.5, False, None),
     ("cubic", 2, 1.2, False, None),          # the tank's: -0.9 %
-    ("cubic", 3, 1.6, False, None),
+    ("cubic", 3, 1.3, False, None),          # what the warning advises in 3D
+    ("cubic", 2, 1.25, False, None),         # and in 2D
 ])
 def test_gradient_normalisation_warning(tmp_path, kernel, dim, hfac, warns, value):
     log = tmp_path / "log.lammps"
@@ -70,8 +71,9 @@ def test_gradient_normalisation_warning(tmp_path, kernel, dim, hfac, warns, valu
     assert len(w) == 1, w                                       # once, not at every run
     assert w[0].startswith("WARNING: Pair style sphcast: kernel " + kernel)
     assert f"at h = {hfac:g} dx" in w[0] and value in w[0]
-    better = "1.5" if kernel == "wendland" else ("1.6" if dim == 3 else "1.55")
-    assert f"h = {better} dx keeps it within 0.3 %" in w[0] and "kgc yes" in w[0]
+    better = {"wendland": "h = 1.5 dx keeps it within 0.3 %"}.get(
+        kernel, "h = 1.3 dx keeps it within 0.7 %" if dim == 3 else "h = 1.25 dx keeps it within 0.1 %")
+    assert better in w[0] and "kgc yes" in w[0]
 
 
 def test_no_warning_with_kgc(tmp_path):
