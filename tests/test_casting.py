@@ -63,6 +63,9 @@ end = "time"
 time = {tend}
 dump = 0.004
 thermo = 50
+[probes]
+points = [[15, 5, 2], [15, 5, 18]]
+names = ["bottom", "top"]
 """
 
 
@@ -90,6 +93,29 @@ def test_mass_and_leaks(l_case):
     assert s["mass_balance"] == pytest.approx(1.0, abs=1e-9)
     status = json.loads((out / "status.json").read_text())
     assert status["state"] == "complete" and status["ranks"] == 2
+
+
+def test_probes_read_the_fill(l_case):
+    """[probes]: the gauge 2 mm above the casting's floor is reached before the one 2 mm
+    under its top (which a splash wets early), and covered for good first; the rising
+    level covers the top one at (300 z + 36 z + 504 mm^3) / Q = 0.546 s for z = 18 mm
+    (casting and sprue as communicating vessels over the full runner; within 15 %); at the
+    end the deeper gauge reads the higher pressure, both positive and below the head of a
+    cavity full to the sprue top (rho0 g (40 mm - z)); probes.txt has a block of both
+    gauges per fill.txt row."""
+    _, out, s = l_case
+    g = {p["name"]: p for p in s["probes"]}
+    assert set(g) == {"bottom", "top"} and g["top"]["at"] == [15, 5, 18]
+    b, t = g["bottom"], g["top"]
+    assert b["t_wet"] < t["t_wet"] and b["t_covered"] < t["t_covered"]
+    assert t["t_covered"] == pytest.approx(0.546, rel=0.15), t["t_covered"]
+    rg = RHO0 * 9.81 * MM
+    assert 0 < t["p_final"] < b["p_final"] < rg * 38 * 1.2, (t["p_final"], b["p_final"])
+    from sphcast.casting.answers import read_probes
+
+    steps, vals = read_probes(out / "probes.txt")
+    assert vals.shape[1:] == (2, 6) and len(steps) >= 0.9 * len(np.loadtxt(out / "fill.txt"))
+    assert "gauge bottom at (15, 5, 2) mm" in (out / "report.md").read_text()
 
 
 def test_fill_time_is_v_over_q(l_case):

@@ -72,6 +72,10 @@ def test_a_good_case_builds(folder):
     (('preset = "A356"', 'preset = "bronze"'), "[metal] preset: 'bronze' unknown"),
     (("[metal]", "[metals]"), "[metals]: unknown section"),
     (('stl = "l.stl"', 'stl = "none.stl"'), "[mould] stl: 'none.stl': no such file"),
+    (("[15, 5, 18]]", "[15, 5, 30]]"), "[probes] points: top at (15, 5, 30) mm is not inside "
+     "the mould"),
+    (('names = ["bottom", "top"]', 'names = ["bottom", "bottom"]'), "[probes] names: "),
+    (("[15, 5, 18]]", "[15, 5]]"), "[probes] points: [15, 5] must be a list of 3 numbers"),
 ])
 def test_bad_input_names_the_key_and_value(folder, repl, message):
     text = case_text(r=repl)

@@ -382,6 +382,8 @@ def make_answers(out: Path) -> dict:
                            "stopped_final": int(th[-1, 6]),
                            "misrun": bool(never.any() and fs is not None
                                           and np.any(fs >= meta.get("fs_stop", 0.5)))}
+    if (out / "probes.txt").exists() and meta.get("probes"):
+        smry["probes"] = probe_answers(out, meta, lat.scale)
     from .vtk import write_series
 
     smry["paraview"] = write_series(out, frames, times, lat, hist, arr, meta)
@@ -426,6 +428,12 @@ def write_report(out: Path, s: dict, meta: dict) -> None:
         f"{s['max_outside']} at most (past the first wall layer's plane); the deepest "
         f"{s['max_depth_dx']:.2f} dx from the cavity's sites (1.0: that plane) |",
     ]
+    for g in s.get("probes", []):
+        wet = "never wet" if g["t_wet"] is None else (
+            f"first wet at {f(g['t_wet'])} s, covered from "
+            + ("-" if g["t_covered"] is None else f"{f(g['t_covered'])} s"))
+        lines.append(f"| gauge {g['name']} at {_pos(g['at'], u)} | {wet}; p max "
+                     f"{g['p_max']:.4g} Pa at {f(g['t_p_max'])} s; speed max {g['v_max']:.3g} m/s |")
     if "thermal" in s:
         th = s["thermal"]
         lines.append(f"| misrun (casting not full and metal stopped) | {th['misrun']} "
@@ -440,3 +448,56 @@ def write_report(out: Path, s: dict, meta: dict) -> None:
               "ParaView / OVITO: open `paraview/metal.pvd` (the metal, a time series) and "
               "`paraview/mould.vtu` (the wall particles with their first-arrival time).", ""]
     write_atomic(out / "report.md", "\n".join(lines))
+
+
+def read_probes(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """fix ave/time mode vector output of compute sphcast/probe: (steps, values[block, gauge,
+    6]) with the columns p, vx, vy, vz, rho, Shepard sum."""
+    steps, blocks, cur = [], [], None
+    for line in Path(path).read_text().splitlines():
+        w = line.split()
+        if not w or w[0].startswith("#"):
+            continue
+        if len(w) == 2:
+            cur = []
+            steps.append(int(w[0]))
+            blocks.append(cur)
+        elif cur is not None and len(w) == 7:
+            cur.append([float(a) for a in w[1:]])
+    n = min((len(b) for b in blocks), default=0)
+    good = [k for k, b in enumerate(blocks) if len(b) == n]
+    return np.array([steps[k] for k in good]), np.array([blocks[k] for k in good]).reshape(-1, n, 6)
+
+
+def probe_answers(out: Path, meta: dict, scale: float) -> list[dict]:
+    """Per gauge of [probes] (its position in the case's units, `scale` metres each): when
+    the metal first reached it (Shepard sum >= 1/2: a splash counts), when it was covered for
+    good (wet in every later sample; None if it is dry at the end), its largest pressure (Pa)
+    and when, its largest speed, its last pressure. Times from the log's thermo rows."""
+    from ..io import read_thermo
+
+    steps, vals = read_probes(out / "probes.txt")
+    st, tt = [], []
+    for cols, rows in read_thermo(out / "log.lammps"):
+        if "Step" in cols and "Time" in cols:
+            i, j = cols.index("Step"), cols.index("Time")
+            st += [r[i] for r in rows]
+            tt += [r[j] for r in rows]
+    order = np.argsort(st, kind="stable")
+    times = np.interp(steps, np.asarray(st)[order], np.asarray(tt)[order]) if st else steps * 0.0
+    res = []
+    for k, g in enumerate(meta["probes"]):
+        if vals.shape[0] == 0:
+            break
+        p, v, S = vals[:, k, 0], np.linalg.norm(vals[:, k, 1:4], axis=1), vals[:, k, 5]
+        wet = np.nonzero(S >= 0.5)[0]
+        dry = np.nonzero(S < 0.5)[0]
+        covered = (dry[-1] + 1 if len(dry) else 0) if len(wet) and wet[-1] == len(S) - 1 else None
+        im = int(np.argmax(p))
+        res.append({"name": g["name"], "at": [a / scale for a in g["at"]],
+                    "t_wet": float(times[wet[0]]) if len(wet) else None,
+                    "t_covered": float(times[covered]) if covered is not None else None,
+                    "p_max": float(p[im]), "t_p_max": float(times[im]),
+                    "v_max": float(v.max()), "p_final": float(p[-1])})
+    return res
+

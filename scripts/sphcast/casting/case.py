@@ -64,6 +64,7 @@ SCHEMA = {
     "run": {"dx", "end", "full", "time", "after", "np", "numerics", "c0", "dump", "thermo",
             "restart"},
     "thermal": {"enabled", "mould_temperature", "htc", "stop"},
+    "probes": {"points", "names"},
 }
 
 
@@ -114,6 +115,7 @@ class Case:
     thermo: int
     restart: int
     thermal: dict | None
+    probes: list = field(default_factory=list)    # [(name, (x, y, z) m)]: pressure gauges
 
     def numerics_settings(self) -> dict:
         return NUMERICS[self.numerics]
@@ -377,6 +379,23 @@ def parse_case(doc: dict, path: Path) -> Case:
                                              positive=False),
                    "htc": _num(th, "thermal", "htc", 2000.0),
                    "stop": _num(th, "thermal", "stop", 0.5)}
+    probes = []
+    pr = doc.get("probes", {})
+    if pr:
+        pts = pr.get("points")
+        if not isinstance(pts, list) or not pts:
+            raise _err("[probes] points", f"{pts!r} must be a list of [x, y, z] positions")
+        if len(pts) > 100:
+            raise _err("[probes] points", f"{len(pts)} gauges: at most 100 (a field is a dump)")
+        names = pr.get("names", [f"p{k + 1}" for k in range(len(pts))])
+        if (not isinstance(names, list) or len(names) != len(pts)
+                or not all(isinstance(n, str) and n.isidentifier() for n in names)
+                or len(set(names)) != len(names)):
+            raise _err("[probes] names", f"{names!r} must be {len(pts)} distinct names "
+                       "(letters, digits, _), one per point")
+        for k, (n, p) in enumerate(zip(names, pts)):
+            v = _vec({"points": p}, "probes", "points", 3)
+            probes.append((n, tuple(a * scale for a in v)))
     return Case(path=path, stl=stl, units=units, scale=scale, rotate=rotate,
                 translate=translate, casting=casting, gravity=gravity, layers=layers,
                 metal=metal, metal_name=preset, centre=centre, normal=normal, shape=shape,
@@ -384,4 +403,4 @@ def parse_case(doc: dict, path: Path) -> Case:
                 stop_volume=stop_volume, stop_time=stop_time, buffer=buffer, dx=dx,
                 end_full=end_full, end_time=end_time, after=after, np=nranks,
                 numerics=numerics, c0=c0, dump=dump, thermo=thermo, restart=restart,
-                thermal=thermal)
+                thermal=thermal, probes=probes)

@@ -171,6 +171,15 @@ def write_deck(geo: Geometry, out: Path, source: str) -> Path:
           "$(f_therm[6]) $(f_therm[7]:%.4g) $(f_therm[8]:%.4g)\" ${fillmode} ${out}/thermal.txt "
           "screen no title \"# time T_mean T_min T_max fs_max fs_mean n_stopped q_mould_W Q_mould_J\"")
         dumpcols += " f_therm[1] f_therm[2]"
+    if case.probes:
+        w("# pressure gauges ([probes]): p - pb, v, rho and the Shepard sum at each point, every "
+          "${thermo} steps (compute sphcast/probe)")
+        pts = " ".join(f"point {_g(p[0])} {_g(p[1])} {_g(p[2])}" for _, p in case.probes)
+        w(f"compute      probe metal sphcast/probe {pts}")
+        w("fix          probeout all ave/time ${thermo} 1 ${thermo} c_probe[*] mode vector "
+          "${fillmode} ${out}/probes.txt title2 \"# step gauges\" "
+          "title3 \"# gauge p vx vy vz rho shepard   (gauges: "
+          + " ".join(n for n, _ in case.probes) + ")\"")
     w("")
     w("thermo_style custom step time dt atoms v_fill v_cfill v_massin v_vsurf v_fast v_outside "
       "f_pour[3] f_pour[5] v_guardn cpu")

@@ -254,6 +254,11 @@ def build(case: Case) -> Geometry:
         raise CaseError(f"[pour] centre: no wall particle is removed for the inlet at "
                         f"{fmt(case.centre)}: it is not on an outer face of the mould")
     check_thin(case, mould, fmt)
+    if case.probes:
+        inside = mesh.contains(np.array([p for _, p in case.probes]))
+        for (name, p), ok in zip(case.probes, inside):
+            if not ok:
+                raise CaseError(f"[probes] points: {name} at {fmt(p)} is not inside the mould")
     cs = casting_sites(case, mould, fmt)
     up = -np.asarray(case.gravity)
     hts = mould.interior[cs] @ up
