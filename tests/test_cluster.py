@@ -65,11 +65,13 @@ def test_site_lammps_build_loads_and_runs(tmp_path):
 
 
 @pytest.mark.parametrize("defs,words", [
-    (["-DSPHCAST_LAMMPS_DIR=/nonexistent/lammps"],
-     ["SPHCAST_LAMMPS_DIR=/nonexistent/lammps", "holds no LAMMPS headers"]),
+    (["-DSPHCAST_LAMMPS_DIR={tmp}/no_lammps"],
+     ["SPHCAST_LAMMPS_DIR={tmp}/no_lammps", "holds no LAMMPS headers"]),
     (["-DSPHCAST_LAMMPS_SIZES=huge"], ["SPHCAST_LAMMPS_SIZES=huge", "smallbig"]),
 ])
 def test_bad_site_settings_stop_the_configure(tmp_path, defs, words):
+    defs = [d.format(tmp=tmp_path) for d in defs]
+    words = [w.format(tmp=tmp_path) for w in words]
     p = configure(tmp_path / "b", *defs)
     assert p.returncode != 0
     text = " ".join((p.stdout + p.stderr).split())

@@ -111,3 +111,17 @@ def test_no_tracked_doc_or_source_speaks_of_its_history():
         found += [f"{name}:{k}: {line.strip()[:100]}" for k, line in
                   enumerate(text.splitlines(), 1) if HISTORY.search(line)]
     assert not found, f"{len(found)} lines speak of development history:\n" + "\n".join(found[:40])
+
+
+def test_every_report_subcommand_answers_help():
+    """Every tool of the sphcast command's table imports and parses: `sphcast NAME --help`."""
+    import subprocess
+    import sys
+
+    from sphcast.cli import REPORTS
+
+    for name in REPORTS:
+        p = subprocess.run([sys.executable, "-m", "sphcast", name, "--help"],
+                           capture_output=True, text=True, timeout=120)
+        assert p.returncode == 0 and "usage" in p.stdout.lower(), (name, p.stderr[-1500:])
+

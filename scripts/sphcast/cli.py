@@ -22,6 +22,9 @@ REPORTS = {
     "thermal-check": ("sphcast.thermal_check", "fix sphcast/thermal against exact solutions"),
     "surface-check": ("sphcast.surface_check", "fix sphcast/surface: the square drop"),
     "ab-check": ("sphcast.abcheck", "two plugin builds give the same answers (plate, dam break)"),
+    "ab-restart": ("sphcast.ab_restart", "A/B timing of plugin builds on a restart of the plate fill"),
+    "scaling": ("sphcast.scaling", "strong scaling of the plate fill, 1 against N ranks (docs/performance.md)"),
+    "mound-compare": ("sphcast.mound_compare", "the plate's mound over the ingate across runs (a figure)"),
 }
 
 

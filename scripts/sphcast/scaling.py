@@ -1,6 +1,6 @@
 """Strong scaling of the plate fill, 1 against N MPI ranks, written to docs.
 
-    python scripts/scaling.py [--dx 0.0015] [--tend 0.4] [--repeat 1]
+    sphcast scaling [--dx 0.0015] [--tend 0.4] [--repeat 1]
         [--variants "1:none;2:none;2:time 1.0"] [--work DIR] [--write docs/performance.md]
 
 Each variant is ``RANKS:WEIGHT``: ``none`` runs the deck without fix balance, anything else
@@ -34,9 +34,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-DECK = ROOT / "inputs" / "casting" / "plate" / "in.plate"
-STL = ROOT / "inputs" / "casting" / "plate" / "plate.stl"
+from .bench import find_deck
+
+DECK = find_deck("casting/plate/in.plate")
+STL = find_deck("casting/plate/plate.stl")
 SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Other")
 
 
@@ -213,7 +214,7 @@ def main(argv=None) -> int:
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     head = [f"Plate fill, dx = {a.dx * 1000:g} mm, to t = {a.tend} s, {a.repeat} run(s) per variant "
             f"alternated, medians; {os.cpu_count()} cores ({cpu}), {when}. Made by: "
-            f"`python scripts/scaling.py --dx {a.dx} --tend {a.tend} --repeat {a.repeat} "
+            f"`sphcast scaling --dx {a.dx} --tend {a.tend} --repeat {a.repeat} "
             f"--variants \"{a.variants}\"`.", ""]
     print("\n".join(head + lines))
     if a.write:

@@ -1,6 +1,6 @@
 """A/B timing of plugin builds on a restart of the plate fill (docs/performance.md).
 
-    python scripts/ab_restart.py RUNDIR old=/path/a/sphcastplugin.so,new=/path/b/sphcastplugin.so \
+    sphcast ab-restart RUNDIR old=/path/a/sphcastplugin.so,new=/path/b/sphcastplugin.so \
         [--steps 100] [--repeat 4] [--np 1] [--restart restart.a]
 
 RUNDIR is an output folder of ``sphcast fill inputs/casting/plate -var dx 0.001`` (its

@@ -4,7 +4,7 @@ constant pour and the falling-head pour (in.plate ``-var pour head``), with the 
 each fifth of the plate's fill and, for a falling-head run, the stagnation-head scaling of
 a constant run's curve: mound x Q(hm)^2 / Q^2 = mound x (1 - hm/Hb).
 
-    python scripts/mound_compare.py OUT1 OUT2 ... --labels "constant Q" "falling head" \
+    sphcast mound-compare OUT1 OUT2 ... --labels "constant Q" "falling head" \
         -o docs/figures/plate_dx1_mound_pour.png
 """
 
@@ -76,7 +76,7 @@ def main(argv=None) -> int:
     ax.set_xlabel("plate filled (%)")
     ax.set_ylabel("middle minus sides (mm)")
     ax.legend(fontsize=7)
-    cmd = "python scripts/mound_compare.py " + " ".join(shlex.quote(str(p)) for p in a.outs)
+    cmd = "sphcast mound-compare " + " ".join(shlex.quote(str(p)) for p in a.outs)
     ax.set_title("Mound over the ingate: bars are the means over each fifth of the fill\n"
                  f"Made by: {cmd}", fontsize=7)
     a.output.parent.mkdir(parents=True, exist_ok=True)
