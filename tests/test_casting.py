@@ -230,6 +230,32 @@ def test_thermal_case_dumps_temperature(tmp_path):
     assert 150 < th["T_min_final"] < 700 and th["fs_max"] == 0 and th["misrun"] is False
     m = meshio.read(out / "paraview" / "metal_0002.vtu")
     assert m.point_data["T"].max() <= 700 + 1e-9 and "solid_fraction" in m.point_data
+    # the front's temperature is read (still liquid, above 615 + 10 C: no cold-shut candidate)
+    assert th["cold_shut_below"] == 625 and 625 < th["front_T_min"] <= 700
+    assert th["cold_shut_sites"] == 0
+    cold_shut_detects_two_fronts_meeting(out)
+
+
+def cold_shut_detects_two_fronts_meeting(out):
+    """sphcast.casting.answers.cold_shut_sites on the case's own lattice with arrival fields
+    made for it: two fronts from the casting's ends meeting at x = 15 mm flag the sites of
+    the meeting plane when the metal arrives colder than the bound and none when warmer; one
+    front crossing the casting flags nothing (its far end is not a meeting)."""
+    assert (out / "geometry.npz").exists()
+    from sphcast.casting.answers import Lattice, cold_shut_sites
+
+    lat = Lattice(out)
+    x = lat.sites[:, 0] / MM
+    dx = lat.dx / MM
+    xm = x[lat.casting][np.argmin(np.abs(x[lat.casting] - 15.0))]   # a lattice plane
+    meet = np.round(1.0 - np.abs(x - xm) / 30.0, 6)                 # latest at x = xm
+    cold, warm = np.full(len(x), 600.0), np.full(len(x), 700.0)
+    cs = cold_shut_sites(lat, meet, cold, 625.0)
+    mid = lat.casting & (np.abs(x - xm) < 0.1 * dx)
+    assert cs.any() and np.array_equal(cs & lat.casting, cs)
+    assert set(np.flatnonzero(cs)) <= set(np.flatnonzero(mid))
+    assert not cold_shut_sites(lat, meet, warm, 625.0).any()
+    assert not cold_shut_sites(lat, np.round(x / 30.0, 6), cold, 625.0).any()
 
 
 def test_resolution_study(tmp_path):

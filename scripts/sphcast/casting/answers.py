@@ -99,6 +99,7 @@ def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float, opening=N
     tree = cKDTree(lat.sites)
     depth = 0.0
     first = np.full(n, -1.0)
+    tarr = np.full(n, np.nan)      # the temperature of the metal that filled it (thermal)
     risk = np.zeros(n, bool)
     cf = []
     vmax = (0.0, None, None)
@@ -131,8 +132,51 @@ def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float, opening=N
         first[s] = t
         jj = j[hit]
         risk[s] = surf[jj] & (sp[jj] > vcrit)
+        if "f_therm[1]" in fr:
+            tarr[s] = fr["f_therm[1]"][jj]
     return {"first": first, "risk": risk, "casting_fraction": np.array(cf), "vmax": vmax,
-            "depth": depth}
+            "depth": depth, "t_arrival": tarr}
+
+
+def cold_shut_sites(lat: Lattice, first: np.ndarray, tarr: np.ndarray, below: float) -> np.ndarray:
+    """Cold-shut candidates among the casting's sites: where two fronts met (the site was
+    filled no earlier than any of its 26 neighbours, and along some lattice direction both
+    neighbours were filled before it, from opposite sides) by metal that arrived colder than
+    `below` (the liquidus plus the margin). Arrival times are those of the dump frames, so a
+    meeting is seen where it takes more than one frame."""
+    n = len(first)
+    cand = lat.casting & (first >= 0) & np.isfinite(tarr) & (tarr < below)
+    idx = np.flatnonzero(cand)
+    if len(idx) == 0:
+        return np.zeros(n, bool)
+    ijk = lat.ijk[idx] - lat.lo
+    shape = np.array(lat.grid.shape)
+
+    def neighbour(d):
+        q = ijk + d
+        ok = np.all((q >= 0) & (q < shape), axis=1)
+        k = np.full(len(idx), -1)
+        k[ok] = lat.grid[tuple(q[ok].T)]
+        return k
+
+    last = np.ones(len(idx), bool)
+    meet = np.zeros(len(idx), bool)
+    offsets = [np.array(d) for d in np.ndindex(3, 3, 3)]
+    for d in offsets:
+        d = d - 1
+        if not d.any():
+            continue
+        k = neighbour(d)
+        has = k >= 0
+        tk = np.where(has, first[np.maximum(k, 0)], -1.0)
+        last &= ~(has & (tk > first[idx]))
+        if tuple(d) > (0, 0, 0):     # each axis of directions once: d and -d
+            k2 = neighbour(-d)
+            t2 = np.where(k2 >= 0, first[np.maximum(k2, 0)], -1.0)
+            meet |= ((tk >= 0) & (tk < first[idx]) & (t2 >= 0) & (t2 < first[idx]))
+    out = np.zeros(n, bool)
+    out[idx[last & meet]] = True
+    return out
 
 
 def casting_surface(lat: Lattice, arr: np.ndarray) -> np.ndarray:
@@ -382,6 +426,19 @@ def make_answers(out: Path) -> dict:
                            "stopped_final": int(th[-1, 6]),
                            "misrun": bool(never.any() and fs is not None
                                           and np.any(fs >= meta.get("fs_stop", 0.5)))}
+        if meta.get("liquidus") is not None:
+            below = meta["liquidus"] + meta.get("cold_shut_margin", 10.0)
+            cs = cold_shut_sites(lat, first, hist["t_arrival"], below)
+            ta = hist["t_arrival"][cast & (first >= 0)]
+            smry["thermal"]["cold_shut_below"] = below
+            smry["thermal"]["cold_shut_sites"] = int(cs.sum())
+            smry["thermal"]["cold_shut_fraction"] = float(cs.sum() / max(int(cast.sum()), 1))
+            smry["thermal"]["front_T_min"] = float(np.nanmin(ta)) if np.isfinite(ta).any() else None
+            if cs.any():
+                k = int(np.flatnonzero(cs)[np.nanargmin(hist["t_arrival"][cs])])
+                smry["thermal"]["coldest_cold_shut"] = {
+                    "position": (lat.sites[k] / s).tolist(),
+                    "temperature": float(hist["t_arrival"][k]), "time": float(first[k])}
     if (out / "probes.txt").exists() and meta.get("probes"):
         smry["probes"] = probe_answers(out, meta, lat.scale)
     from .vtk import write_series
@@ -438,6 +495,13 @@ def write_report(out: Path, s: dict, meta: dict) -> None:
         th = s["thermal"]
         lines.append(f"| misrun (casting not full and metal stopped) | {th['misrun']} "
                      f"(T min {th['T_min_final']:.0f} C, fs max {th['fs_max']:.2f}) |")
+        if "cold_shut_sites" in th:
+            at = th.get("coldest_cold_shut")
+            where = (f"; the coldest at {_pos(at['position'], u)}, {at['temperature']:.0f} C "
+                     f"at {f(at['time'])} s" if at else "")
+            lines.append(f"| cold-shut candidates (fronts meeting below "
+                         f"{th['cold_shut_below']:.0f} C) | {th['cold_shut_sites']} sites "
+                         f"({100 * th['cold_shut_fraction']:.1f} % of the casting){where} |")
     lines += ["",
               "Risk: a casting site is filled under risk when the metal reaching it has a free "
               f"surface faster than vcrit = {s['vcrit']:g} m/s (Campbell's critical meniscus "

@@ -63,7 +63,7 @@ SCHEMA = {
              "head", "table", "volume", "time", "buffer"},
     "run": {"dx", "end", "full", "time", "after", "np", "numerics", "c0", "dump", "thermo",
             "restart"},
-    "thermal": {"enabled", "mould_temperature", "htc", "stop"},
+    "thermal": {"enabled", "mould_temperature", "htc", "stop", "cold_shut_margin"},
     "probes": {"points", "names"},
 }
 
@@ -378,7 +378,9 @@ def parse_case(doc: dict, path: Path) -> Case:
         thermal = {"mould_temperature": _num(th, "thermal", "mould_temperature", 200.0,
                                              positive=False),
                    "htc": _num(th, "thermal", "htc", 2000.0),
-                   "stop": _num(th, "thermal", "stop", 0.5)}
+                   "stop": _num(th, "thermal", "stop", 0.5),
+                   "cold_shut_margin": _num(th, "thermal", "cold_shut_margin", 10.0,
+                                            positive=False)}
     probes = []
     pr = doc.get("probes", {})
     if pr:

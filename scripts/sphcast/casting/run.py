@@ -67,6 +67,8 @@ def prepare(case: Case, out: Path, command: str | None = None) -> Geometry:
             "vcrit": case.metal["vcrit"], "rho0": case.metal["density"], "c0": c0,
             "ideal_fill_time": ideal_fill_time(geo), "end_full": case.end_full,
             "fs_stop": (case.thermal or {}).get("stop"), "date": time.strftime("%Y-%m-%d"),
+            "liquidus": case.metal.get("liquidus") if case.thermal else None,
+            "cold_shut_margin": (case.thermal or {}).get("cold_shut_margin"),
             "command": command or f"sphcast fill {public_path(case.path)}",
             "probes": [{"name": n, "at": list(p)} for n, p in case.probes]}
     from .deck import opening_box
