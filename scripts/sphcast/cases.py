@@ -193,20 +193,11 @@ def hydrostatic(model: str = "adami", dim: int = 2, ndx: int = 45, tend: float =
     x, v = gather(lmp, "x", 1, 3), gather(lmp, "v", 1, 3)
     rho, typ = gather(lmp, "rho", 1, 1), gather(lmp, "type", 0, 1)
     lmp.close()
-    H, g, rho0 = 0.9, 1.0, 1.0
-    c0 = 10.0 * math.sqrt(g * H)
-    B = rho0 * c0**2 / 7.0
-    dx = H / ndx
+    m = hydrostatic_metrics(x, v, rho, typ, ndx)
     fl = typ == 1
-    P = B * ((rho / rho0) ** 7 - 1.0)
-    y = x[:, 1]
-    sel = fl & (y < H - 3 * dx)
-    rms = float(np.sqrt(((P[sel] - rho0 * g * (H - y[sel])) ** 2).mean()) / (rho0 * g * H))
-    vmax = float(np.sqrt((v[fl] ** 2).sum(1)).max() / math.sqrt(g * H))
-    inside = int(((x[fl, 0] < 0) | (x[fl, 0] > 2.0) | (y[fl] < 0)).sum())
-    return {"model": model, "dim": dim, "ndx": ndx, "rms_p": rms, "vmax": vmax,
-            "inside": inside, "wall_s": wall, "n_fluid": int(fl.sum()),
-            "y": y[fl], "p": P[fl], "x": x[fl, 0], **vars}
+    P = HYDRO_B * ((rho / 1.0) ** 7 - 1.0)
+    return {"model": model, "dim": dim, "ndx": ndx, **m, "wall_s": wall,
+            "y": x[fl, 1], "p": P[fl], "x": x[fl, 0], **vars}
 
 
 # ---- metrics of a finished run, for drivers that run the deck themselves (sphcast batch) ----
@@ -248,16 +239,18 @@ def dambreak_metrics(x: np.ndarray, typ: np.ndarray, ndx: int, front_file) -> di
     return out
 
 
+#: the tank's Tait B: rho0 c0^2 / 7 with rho0 = 1, c0 = 10 sqrt(g H), g = 1, H = 0.9
+HYDRO_B = 10.0**2 * 0.9 / 7.0
+
+
 def hydrostatic_metrics(x: np.ndarray, v: np.ndarray, rho: np.ndarray, typ: np.ndarray,
                         ndx: int) -> dict:
     """Hydrostatic tank scores (as hydrostatic): RMS pressure error in rho0 g H over the fluid
     deeper than 3 dx, max speed in sqrt(g H), fluid particles beyond the wall surfaces."""
     H, g, rho0 = 0.9, 1.0, 1.0
-    c0 = 10.0 * math.sqrt(g * H)
-    B = rho0 * c0**2 / 7.0
     dx = H / ndx
     fl = typ == 1
-    P = B * ((rho / rho0) ** 7 - 1.0)
+    P = HYDRO_B * ((rho / rho0) ** 7 - 1.0)
     y = x[:, 1]
     sel = fl & (y < H - 3 * dx)
     rms = float(np.sqrt(((P[sel] - rho0 * g * (H - y[sel])) ** 2).mean()) / (rho0 * g * H))
