@@ -138,6 +138,21 @@ def fill_history(out: Path, lat: Lattice, frames, times, vcrit: float, opening=N
             "depth": depth, "t_arrival": tarr}
 
 
+def surface_range(lat: Lattice, frame: dict) -> float | None:
+    """How level the metal rises: the highest minus the lowest free-surface particle inside
+    the casting (along -gravity, in the case's units; None without surface particles)."""
+    x = frame["x"]
+    if len(x) == 0:
+        return None
+    surf = frame.get("c_fill[1]", np.zeros(len(x))) > 0.5
+    site = lat.site_of(x)
+    inc = surf & (site >= 0) & lat.casting[np.maximum(site, 0)]
+    if not inc.any():
+        return None
+    h = x[inc] @ (-np.asarray(lat.gravity))
+    return float((h.max() - h.min()) / lat.scale)
+
+
 def cold_shut_sites(lat: Lattice, first: np.ndarray, tarr: np.ndarray, below: float) -> np.ndarray:
     """Cold-shut candidates among the casting's sites: where two fronts met (the site was
     filled no earlier than any of its 26 neighbours, and along some lattice direction both
@@ -415,7 +430,8 @@ def make_answers(out: Path) -> dict:
         "max_frac_fast": float(fill[:, 4].max()),
         "risk_volume_fraction": risk_frac,
         "frames": len(frames), "last_frame_time": tl,
-        "instants": [{"time": float(times[k]), "casting_fraction": float(cfrac[k])}
+        "instants": [{"time": float(times[k]), "casting_fraction": float(cfrac[k]),
+                      "surface_height_range": surface_range(lat, frames[k])}
                      for k in inst],
         "views": ["".join(AXES[a] for a in vw[:2]) for vw in views],
     }

@@ -24,12 +24,17 @@ ANSWERS = (
     ("max_surface_speed.value", "fastest surface", "m/s"),
     ("last_filled_location.time", "last fill time", "s"),
     ("mass_balance", "mass in / injected", ""),
+    ("instants.1.surface_height_range", "surface spread at 50 %", "units"),
+    ("instants.2.surface_height_range", "surface spread at 75 %", "units"),
 )
 
 
 def _get(s: dict, key: str):
     for k in key.split("."):
-        s = s.get(k) if isinstance(s, dict) else None
+        if isinstance(s, list) and k.isdigit():
+            s = s[int(k)] if int(k) < len(s) else None
+        else:
+            s = s.get(k) if isinstance(s, dict) else None
     return s
 
 
@@ -49,7 +54,8 @@ def study(case, dxs, out: Path, args, cmd: str) -> dict:
                          progress=not args.quiet, resume=resume, command=cmd)
         rows.append({"dx": dx, "wall_s": status(d).get("wall_s"), "summary": s})
     table = compare(rows)
-    res = {"command": cmd, "date": time.strftime("%Y-%m-%d"), "rows": table}
+    res = {"command": cmd, "date": time.strftime("%Y-%m-%d"), "units": case.units,
+           "rows": table}
     write_atomic(out / "resolution.json", json.dumps(res, indent=1) + "\n")
     write_atomic(out / "resolution.md", markdown(res))
     return res
@@ -77,8 +83,13 @@ def compare(rows) -> list[dict]:
 
 
 def markdown(res: dict) -> str:
+    units = res.get("units", "the case's units")
+
+    def unit(u: str) -> str:      # "units": the case file's length unit
+        return f" ({units if u == 'units' else u})" if u else ""
+
     head = "| dx (mm) | wall time (s) | " + " | ".join(
-        f"{lab}{f' ({u})' if u else ''}" for _, lab, u in ANSWERS) + " | last filled at |"
+        f"{lab}{unit(u)}" for _, lab, u in ANSWERS) + " | last filled at |"
     lines = [f"# Resolution study: {res['rows'][0]['dx'] * 1e3:g} to "
              f"{res['rows'][-1]['dx'] * 1e3:g} mm", "",
              f"Made by: `{res['command']}` on {res['date']}. A value marked * differs from "
