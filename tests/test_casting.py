@@ -303,3 +303,17 @@ def test_pair_and_scaling_benchmarks_write_their_tables(tmp_path):
     rows = [r for r in sec.splitlines() if r.startswith("| ") and not r.startswith("| particles")]
     assert [r.split("|")[1].strip() for r in rows] == ["216", "512"]
     assert all(float(r.split("|")[4]) > 0 for r in rows) and "spread" in sec
+
+
+def test_fills_benchmark_reads_a_finished_case(l_case, tmp_path):
+    """python -m sphcast.bench --fills on the L case's folder: one well-formed row, the
+    particle-steps from its log (no assertion on any time)."""
+    _, out, s = l_case
+    perf = tmp_path / "perf.md"
+    p = sphcast_module("sphcast.bench", "--fills", str(out), "--out", str(perf), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    sec = perf.read_text().split("<!-- fills -->")[1]
+    (row,) = [r for r in sec.splitlines() if r.startswith("| 2 |")]
+    c = [x.strip() for x in row.split("|")[1:-1]]
+    assert int(c[1].replace(",", "")) > 0 and int(c[4]) == 2 and float(c[5]) > 0
+    assert c[7] == "n/a"                                   # no time.txt in that folder

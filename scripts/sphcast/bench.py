@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import json
 import re
 import statistics
 import subprocess
@@ -312,6 +313,60 @@ def scaling(a) -> int:
     return 0
 
 
+def fills(a) -> int:
+    """Cost per particle-step (and memory) of finished `sphcast fill` case folders, from their
+    LAMMPS logs: the Atoms column integrated over the steps, the Loop times, the ranks."""
+    from .io import loop_time, public_path, read_thermo
+
+    rows = []
+    for d in [Path(x) for x in a.fills.split(",")]:
+        log = d / "log.lammps"
+        st = json.loads((d / "status.json").read_text())
+        nwall = int(st.get("wall_particles", 0))
+        ps = mps = 0.0
+        steps = 0
+        for cols, r in read_thermo(log):
+            if "Step" not in cols or "Atoms" not in cols:
+                continue
+            i, j = cols.index("Step"), cols.index("Atoms")
+            for r0, r1 in zip(r, r[1:]):
+                n = r1[i] - r0[i]
+                ps += n * 0.5 * (r0[j] + r1[j])
+                mps += n * max(0.5 * (r0[j] + r1[j]) - nwall, 0.0)
+            if r:
+                steps = max(steps, int(r[-1][i]))
+                natoms = int(r[-1][j])
+        m = re.findall(r"Loop time of [0-9.eE+-]+ on (\d+) procs", log.read_text())
+        ranks = int(m[-1]) if m else 1
+        loop = loop_time(log)
+        rss = None
+        tv = d / "time.txt"           # /usr/bin/time -v of the run, if there
+        if tv.exists():
+            mm = re.search(r"Maximum resident set size \(kbytes\): (\d+)", tv.read_text())
+            rss = int(mm.group(1)) * 1024 if mm else None
+        rows.append((st.get("dx"), natoms, steps, loop, ranks, ps, mps, rss, public_path(d)))
+    lines = ["<!-- fills -->", "## Cost per particle-step of the casting fills", "",
+             "Finished `sphcast fill` case folders, from their LAMMPS logs: particle-steps "
+             "are the Atoms column integrated over the steps (wall particles included; the "
+             "metal's alone beside them), the cost is the Loop time times the ranks over them. "
+             "Memory: the largest resident set of one rank (`/usr/bin/time -v`, when the "
+             "folder has its `time.txt`) times the ranks over the particles at the end.", "",
+             "| dx (mm) | particles at the end | steps | loop (s) | ranks | core-ns per "
+             "particle-step | core-us per metal particle-step | bytes per particle |",
+             "|---|---|---|---|---|---|---|---|"]
+    for dx, n, steps, loop, ranks, ps, mps, rss, _ in rows:
+        bpp = f"{rss * ranks / n:,.0f}" if rss else "n/a"
+        lines.append(f"| {dx * 1e3:g} | {n:,} | {steps:,} | {loop:.0f} | {ranks} | "
+                     f"{loop * ranks / ps * 1e9:.0f} | {loop * ranks / mps * 1e6:.2f} | {bpp} |")
+    c = [loop * ranks / ps for _, _, _, loop, ranks, ps, _, _, _ in rows]
+    lines += ["", f"Spread of the cost per particle-step over the fills: {max(c) / min(c):.2f}.",
+              "", f"Machine: {platform.machine()}, {os.cpu_count()} cores, measured "
+              f"{time.strftime('%Y-%m-%d')}. Made by: `python -m sphcast.bench --fills "
+              + ",".join(r[-1] for r in rows) + "`.", "<!-- /fills -->"]
+    write_section(Path(a.out), "fills", lines)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=46, help="particles per side (46^3 = 97,336)")
@@ -335,7 +390,11 @@ def main(argv=None) -> int:
     ap.add_argument("--scaling", action="store_true",
                     help="cost per particle-step of the block at each --sizes")
     ap.add_argument("--sizes", default="20,40,60", help="--scaling: particles per side")
+    ap.add_argument("--fills", default="",
+                    help="cost per particle-step of finished sphcast fill folders DIR1,DIR2,...")
     a = ap.parse_args(argv)
+    if a.fills:
+        return fills(a)
     if a.scaling:
         return scaling(a)
     if a.effects:
