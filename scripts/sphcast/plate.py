@@ -67,6 +67,11 @@ class Box:
     def volume(self) -> float:
         return float(np.prod(self.extents))
 
+    def metres(self) -> list[float]:
+        """``[xlo, xhi, ylo, yhi, zlo, zhi]`` in metres (each the float nearest the decimal
+        value: 0.009, not 0.009000000000000001)."""
+        return [float(v) / 1000.0 for a in range(3) for v in (self.lo[a], self.hi[a])]
+
 
 def dimensions(**dims: float) -> dict[str, float]:
     """The full set of named dimensions (mm): the defaults updated with ``dims``.

@@ -62,9 +62,10 @@ See ``inputs/casting/step_plate/README.md``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
+
+from ..plate import Box    # an axis-aligned box in mm: name, lo, hi
 
 #: Named dimensions in mm.
 DEFAULTS: dict[str, float] = {
@@ -102,24 +103,6 @@ def _m(mm: float) -> float:
     return float(mm) / 1000.0
 
 
-class Box(NamedTuple):
-    """An axis-aligned box in mm: ``name``, ``lo`` and ``hi`` corners (x, y, z)."""
-
-    name: str
-    lo: tuple[float, float, float]
-    hi: tuple[float, float, float]
-
-    @property
-    def extents(self) -> np.ndarray:
-        return np.asarray(self.hi, float) - np.asarray(self.lo, float)
-
-    @property
-    def volume(self) -> float:
-        return float(np.prod(self.extents))
-
-    def metres(self) -> list[float]:
-        """``[xlo, xhi, ylo, yhi, zlo, zhi]`` in metres."""
-        return [_m(v) for a in range(3) for v in (self.lo[a], self.hi[a])]
 
 
 def dimensions(**dims: float) -> dict[str, float]:
