@@ -17,7 +17,6 @@
 
 #include "pair_sphcast.h"
 
-
 #include "sphcast_group.h"
 #include "sphcast_kernels.h"
 #include "sphcast_parse.h"
@@ -69,8 +68,8 @@ static constexpr bool BASE_ONLY = false;
 PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     Pair(lmp), rho0(nullptr), c0(nullptr), mu(nullptr), B(nullptr), gamma(7.0), pb(0.0),
     h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), packed_step(-1),
-    kernel_kind(KERNEL_CUBIC), visc_kind(VISC_LAMINAR), visc_alpha(0.0), diff_kind(DIFF_NONE),
-    diff_delta(0.0), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr), wallsrc(nullptr),
+    kernel_kind(KERNEL_CUBIC), visc_kind(VISC_LAMINAR), visc_alpha(0.0), diff_kind(DIFF_MOLTENI),
+    diff_delta(0.1), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr), wallsrc(nullptr),
     wall_model(0), wall_noslip(0), wall_approach(0), wall_tension(0), wallbit(0), gvec(nullptr), have_g(0)
 {
   kgc_on = tensile_on = 0;
