@@ -24,6 +24,7 @@
 #include "sphcast_group.h"
 #include "sphcast_kernels.h"
 #include "sphcast_parse.h"
+#include "sphcast_physics.h"
 
 #include "atom.h"
 #include "comm.h"
@@ -586,15 +587,15 @@ void FixSPHCastThermal::mush_forces()
   }
 }
 
-/* Extra laminar viscosity of the mush (the form of pair sphcast's laminar term, Morris,
-   Fox & Zhu 1997): f_i += m_i m_j (mu'_i + mu'_j)/(rho0_i rho0_j) F_ij v_ij with
+/* Extra laminar viscosity of the mush: pair sphcast's laminar term (sphcast::LaminarViscosity,
+   Morris, Fox & Zhu 1997): f_i += m_i m_j (mu'_i + mu'_j)/(rho0_i rho0_j) F_ij v_ij with
    mu' = mu (r(fs) - 1), between metal particles; pairs with no mush on either side skip.
    The densities are the types' rho0: the term is then the same at a run's setup (where
    fix sphcast/integrate has put rho(t) back) as in the step that computed those forces
    (with the predictor rho*), so a restart continues exactly. */
 template <class Kernel> void FixSPHCastThermal::visc_loop()
 {
-  // pack each particle's position, velocity, m/rho0 and mu' once (pow once per particle)
+  // pack each particle's position, velocity, m, 1/rho0 and mu' once (pow once per particle)
   double **x = atom->x;
   double **vest = atom->vest;
   const double *rmass = atom->rmass;
@@ -614,7 +615,8 @@ template <class Kernel> void FixSPHCastThermal::visc_loop()
       p.x[c] = x[i][c];
       p.v[c] = vest[i][c];
     }
-    p.mo = (rmass ? rmass[i] : mass[type[i]]) / rho0[type[i]];
+    p.m = rmass ? rmass[i] : mass[type[i]];
+    p.irho0 = 1.0 / rho0[type[i]];
     p.mup = (mask[i] & groupbit) ? mu[type[i]] * (mush.ratio(out[i][1]) - 1.0) : 0.0;
     p.metal = (mask[i] & groupbit) ? 1 : 0;
   }
@@ -624,6 +626,7 @@ template <class Kernel> void FixSPHCastThermal::visc_loop()
   const double h = pair->h_global;
   W.set_h(h);
   const double cutsq = 4.0 * h * h;
+  const sphcast::LaminarViscosity visc;
 
   for (int ii = 0; ii < list->inum; ii++) {
     const int i = list->ilist[ii];
@@ -636,10 +639,14 @@ template <class Kernel> void FixSPHCastThermal::visc_loop()
       const int j = jlist[jj] & NEIGHMASK;
       const ViscPart &pj = pk[j];
       if (!pj.metal || (pi.mup == 0.0 && pj.mup == 0.0)) continue;
-      const double d0 = pi.x[0] - pj.x[0], d1 = pi.x[1] - pj.x[1], d2 = pi.x[2] - pj.x[2];
-      const double rsq = d0 * d0 + d1 * d1 + d2 * d2;
-      if (rsq >= cutsq) continue;
-      const double fv = pi.mo * pj.mo * (pi.mup + pj.mup) * W.F(std::sqrt(rsq));
+      sphcast::PairGeom g;
+      for (int c = 0; c < 3; c++) g.dx[c] = pi.x[c] - pj.x[c];
+      g.rsq = g.dx[0] * g.dx[0] + g.dx[1] * g.dx[1] + g.dx[2] * g.dx[2];
+      if (g.rsq >= cutsq) continue;
+      g.r = std::sqrt(g.rsq);
+      g.F = W.F(g.r);
+      double fx = 0.0, fv = 0.0;
+      visc.add(g, nullptr, pi.mup, pj.mup, pi.irho0, pj.irho0, pi.m * pj.m, fx, fv);
       for (int c = 0; c < 3; c++) {
         const double fc = fv * (pi.v[c] - pj.v[c]);
         fi[c] += fc;

@@ -83,7 +83,7 @@ class FixSPHCastThermal : public Fix {
   std::vector<HeatPart> pk_;
   struct alignas(64) ViscPart {
     double x[3], v[3];
-    double mo, mup;    // m/rho0, the extra viscosity mu (r(fs) - 1)
+    double m, irho0, mup;    // mass, 1/rho0, the extra viscosity mu (r(fs) - 1)
     int metal;
   };
   std::vector<ViscPart> vk_;

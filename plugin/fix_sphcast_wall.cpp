@@ -59,7 +59,7 @@ using namespace sphcast;
 FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), model(MODEL_PAPER), noslip(0), approach(0), tension(0), normals_auto(1), moving(0),
     normal(nullptr), surf(nullptr), nmax_normal(0), sums(nullptr), vtilde(nullptr), nmax_step(0), normals_ready(0),
-    comm_mode(COMM_STATE), pair(nullptr), gvec(nullptr), have_g(0), in_setup(0), list_built(-1), full_step(1),
+    comm_mode(COMM_STATE), pair(nullptr), in_setup(0), list_built(-1), full_step(1),
     guard(0), guard_frac(0.0), guard_corners(0), guard_dx(0.0), nguard(0), guard_cols(7), guardbuf(nullptr), nmax_guard(0), rev_mode(REV_SUMS), kgc(0), nsum(6), kgc_used(0), kgc_tried(0)
 {
   const std::string cmd = "Fix sphcast/wall";
@@ -72,7 +72,6 @@ FixSPHCastWall::FixSPHCastWall(LAMMPS *lmp, int narg, char **arg) :
   if (fluidbit == groupbit)
     error->all(FLERR, "Fix sphcast/wall: the fluid group {} is the wall group", arg[3]);
   vwall[0] = vwall[1] = vwall[2] = 0.0;
-  glast[0] = glast[1] = glast[2] = 0.0;
   restart_global = 1;
 
   int iarg = 4;
@@ -194,11 +193,7 @@ void FixSPHCastWall::init()
                  group->names[igroup], ifix->id, ifix->style);
   }
 
-  gvec = nullptr;
-  for (auto &ifix : modify->get_fix_by_style("^gravity")) {
-    int dim;
-    gvec = (double *) ifix->extract("gvec", dim);
-  }
+  gravity_.find(modify);
 
   if (!normals_auto) {
     int flag, cols;
@@ -292,21 +287,10 @@ template <class Kernel, bool KGC> void FixSPHCastWall::interpolate()
 
   Kernel W;
   W.set_h(pair->h_global);
-  // g of fix gravity (its gvec, set by its post_force: during a run it holds the value of
-  // the previous step). At setup it may not be set yet (a variable magnitude is evaluated
-  // in post_force only), so setup uses the g of the last force call when there was one -- a
-  // continued run or a restart then recomputes exactly the forces of the last step -- and
-  // no Taylor term for the very first force call of a simulation.
-  double g[3] = {0.0, 0.0, 0.0};
-  if (in_setup) {
-    if (have_g)
-      for (int k = 0; k < 3; k++) g[k] = glast[k];
-  } else if (gvec)
-    for (int k = 0; k < 3; k++) g[k] = gvec[k];
-  if (!in_setup) {
-    for (int k = 0; k < 3; k++) glast[k] = g[k];
-    have_g = 1;
-  }
+  // g of fix gravity (sphcast_gravity.h: the previous step's during a run, the last force
+  // call's at setup)
+  double g[3];
+  gravity_.get(in_setup, g);
 
   // sums[.][5] counts the listed pairs (in support or not): after the reverse communication
   // of a full step it marks the owned wall particles with a fluid pair on any rank (active_).
@@ -618,18 +602,17 @@ void *FixSPHCastWall::extract(const char *str, int &dim)
 void FixSPHCastWall::write_restart(FILE *fp)
 {
   if (comm->me == 0) {
-    double list[4] = {(double) have_g, glast[0], glast[1], glast[2]};
+    double list[sphcast::GravityTracker::NPACK];
+    gravity_.pack(list);
     int size = sizeof(list);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(list, sizeof(double), 4, fp);
+    fwrite(list, sizeof(double), sphcast::GravityTracker::NPACK, fp);
   }
 }
 
 void FixSPHCastWall::restart(char *buf)
 {
-  auto *list = (double *) buf;
-  have_g = (int) list[0];
-  for (int k = 0; k < 3; k++) glast[k] = list[1 + k];
+  gravity_.unpack((const double *) buf);
 }
 
 /* ---------------------------------------------------------------------- */

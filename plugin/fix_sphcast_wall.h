@@ -10,6 +10,7 @@
 #define LMP_FIX_SPHCAST_WALL_H
 
 #include "fix.h"
+#include "sphcast_gravity.h"
 #include "sphcast_views.h"
 
 #include <vector>
@@ -70,9 +71,8 @@ class FixSPHCastWall : public Fix, public sphcast::WallSource {
   int comm_mode;
 
   class PairSPHCast *pair;
-  double *gvec;    // acceleration of fix gravity (nullptr: none)
-  double glast[3];    // g used at the last force call (setup recomputes those forces)
-  int have_g, in_setup;
+  sphcast::GravityTracker gravity_;    // g of fix gravity (the last force call's at setup)
+  int in_setup;
   bigint list_built;
   std::vector<int> pw_, pf_;    // wall-fluid pairs of the pair's half list (wall, fluid)
   std::vector<int> needed_;     // the wall particles of those pairs (owned and ghost)

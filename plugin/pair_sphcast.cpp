@@ -70,7 +70,7 @@ PairSPHCast::PairSPHCast(LAMMPS *lmp) :
     h_global(0.0), shift_on(0), shift_dx(0.0), shift_dx_ptr(nullptr), gradc(nullptr), packed_step(-1),
     kernel_kind(KERNEL_CUBIC), visc_kind(VISC_LAMINAR), visc_alpha(0.0), diff_kind(DIFF_MOLTENI),
     diff_delta(0.1), rho0_B(nullptr), hpair(nullptr), nmax_gradc(0), wallfix(nullptr), wallsrc(nullptr),
-    wall_model(0), wall_noslip(0), wall_approach(0), wall_tension(0), wallbit(0), gvec(nullptr), have_g(0)
+    wall_model(0), wall_noslip(0), wall_approach(0), wall_tension(0), wallbit(0)
 {
   kgc_on = tensile_on = 0;
   tensile_n = 4;
@@ -80,7 +80,6 @@ PairSPHCast::PairSPHCast(LAMMPS *lmp) :
   nmax_kgc = 0;
   kgc_ncorr = 0;
   comm_stage = COMM_SHIFT;
-  glast[0] = glast[1] = glast[2] = 0.0;
   restartinfo = 0;
   single_enable = 0;
   one_coeff = 0;
@@ -416,12 +415,7 @@ void PairSPHCast::init_style()
                       "no shifting, kgc no and tensile no");
 
   // diffusion fourtakas: g from fix gravity (the last one, as fix sphcast/wall takes it)
-  gvec = nullptr;
-  for (auto &ifix : modify->get_fix_by_style("^gravity")) {
-    int dim;
-    gvec = (double *) ifix->extract("gvec", dim);
-  }
-  if (diff_kind == DIFF_FOURTAKAS && !gvec && comm->me == 0)
+  if (!gravity_.find(modify) && diff_kind == DIFF_FOURTAKAS && comm->me == 0)
     error->warning(FLERR, "Pair style sphcast: diffusion fourtakas without fix gravity: g = 0, "
                           "the same term as diffusion molteni");
 
@@ -652,29 +646,7 @@ void PairSPHCast::init_policy(FourtakasDiffusion &d)
   d.rho0 = rho0;
   d.rho0_B = rho0_B;
   d.set_gamma(gamma);
-  gravity(d.g);
-}
-
-/* ----------------------------------------------------------------------
-   g of fix gravity, as fix sphcast/wall reads it: its gvec is set by its post_force, so
-   during a run it holds the value of the previous step. At setup it may not be set yet (a
-   variable magnitude is evaluated in post_force only), so setup uses the g of the last force
-   call when there was one (a continued run recomputes exactly the forces of the last step),
-   and g = 0 for the very first force call.
-------------------------------------------------------------------------- */
-
-void PairSPHCast::gravity(double *g)
-{
-  g[0] = g[1] = g[2] = 0.0;
-  if (update->setupflag) {
-    if (have_g)
-      for (int k = 0; k < 3; k++) g[k] = glast[k];
-    return;
-  }
-  if (gvec)
-    for (int k = 0; k < 3; k++) g[k] = gvec[k];
-  for (int k = 0; k < 3; k++) glast[k] = g[k];
-  have_g = 1;
+  gravity_.get(update->setupflag, d.g);    // sphcast_gravity.h
 }
 
 template <class Kernel, class Visc, class Shift, class Diff, class Wall>

@@ -8,6 +8,7 @@
 
 #include "pair.h"
 
+#include "sphcast_gravity.h"
 #include "sphcast_kernels.h"
 #include "sphcast_views.h"
 
@@ -132,11 +133,8 @@ class PairSPHCast : public Pair {
   bool warned_norm = false;       // the gradient-normalisation warning, once per pair_style
 
   // g of fix gravity for the hydrostatic part of diffusion fourtakas, read as
-  // fix sphcast/wall reads it (the value of the last force call at setup)
-  double *gvec;
-  double glast[3];
-  int have_g;
-  void gravity(double *g);
+  // fix sphcast/wall reads it (sphcast_gravity.h)
+  sphcast::GravityTracker gravity_;
 
   // the policies' parameters, set once per compute()
   void init_policy(sphcast::NoViscosity &) {}
