@@ -9,9 +9,10 @@ already there is not repeated) and scores the front three ways against Martin & 
 T = 1.19, Z = 1.44; align a simulation's clock the same way or compare the slope of Z(T)):
 
 * **aligned**: M&M's own clock, T = 1.19 at Z = 1.44, mean and max |dT|/T over the measured
-  points from Z = 1.44 on (the acceptance measure; ``cases.front_errors``);
-* **best shift**: the one clock shift that minimises the mean |dT|/T over the same points (the
-  release instant fitted to the whole curve instead of pinned to its second point);
+  points from Z = 1.44 on (``cases.front_errors``), reported beside it;
+* **best-fit clock** (the judged measure): the one clock shift that minimises the squared
+  front-time error over the measured points beyond Z = 1.44 (the release instant fitted to the
+  whole curve instead of pinned to M&M's second point), with the mean and max |dT|/T it leaves;
 * **slope**: the surge speed dZ/dT, least squares over the measured points with Z >= 1.67
   (the straight part of the experimental curve), against the same fit of the experiment.
 
@@ -36,23 +37,20 @@ ZMIN_SLOPE = 1.67
 
 
 def best_shift_errors(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, zmin: float = 1.44) -> dict:
-    """Mean and max |dT|/T with the clock shift that minimises the mean over the points
-    zmin <= Z <= the run's furthest front."""
-    from scipy.optimize import minimize_scalar
-
+    """The best-fit clock: the shift s of the simulated clock that minimises the squared
+    front-time error sum (T_sim(Z_k) + s - T_k)^2 over the measured points beyond Z = zmin
+    (zmin < Z_k <= the run's furthest front): s = mean(T_k - T_sim(Z_k)). Returns the mean and
+    max |dT|/T with that shift, and the shift."""
     Tm, Zm = monotone_front(T, Z)
-    sel = (ref[:, 1] >= zmin) & (ref[:, 1] <= Zm.max())
+    sel = (ref[:, 1] > zmin) & (ref[:, 1] <= Zm.max())
+    if not sel.any():
+        raise ValueError(f"the front never got beyond Z = {zmin}: no measured point to fit")
     Ts = np.interp(ref[sel, 1], Zm, Tm)
     Te = ref[sel, 0]
-
-    def mean_err(s):
-        return float(np.mean(np.abs(Ts + s - Te) / Te))
-
-    r = minimize_scalar(mean_err, bounds=(-2.0, 2.0), method="bounded",
-                        options={"xatol": 1e-6})
-    rel = np.abs(Ts + r.x - Te) / Te
+    shift = float(np.mean(Te - Ts))
+    rel = np.abs(Ts + shift - Te) / Te
     return {"best_mean_rel_err": float(rel.mean()), "best_max_rel_err": float(rel.max()),
-            "best_shift": float(r.x)}
+            "best_shift": shift, "best_points": int(sel.sum())}
 
 
 def slope_error(T: np.ndarray, Z: np.ndarray, ref: np.ndarray, zmin: float = ZMIN_SLOPE) -> dict:
@@ -172,11 +170,16 @@ def main(argv=None) -> int:
         tail = rest.split(end, 1)[1]
         md.write_text(f"{head}{start}\n{table(rows)}\n\nCommand: `{cmd}`\n{end}{tail}")
         js = md.parent / "validation.json"
-        if js.exists():                      # beside validation.md: keep the scores, not Z(T)
+        if js.exists():    # beside validation.md: the scores and Z(T) (to rescore), the page
+            from . import validate_report
+            from .io import atomic_write_text
+
             data = json.loads(js.read_text())
-            data["dambreak_refine"] = [{k: v for k, v in r.items() if k not in ("T", "Z")}
-                                       for r in rows]
-            js.write_text(json.dumps(data, indent=1))
+            data["dambreak_refine"] = rows
+            data.setdefault("provenance", {})["dambreak_refine"] = {
+                "command": cmd, "date": time.strftime("%Y-%m-%d", time.gmtime())}
+            atomic_write_text(js, json.dumps(data, indent=1))
+            validate_report.write(md.parent)
     return 0
 
 
