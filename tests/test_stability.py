@@ -19,6 +19,7 @@ run that blows up (stock sph/taitwater with alpha = 0).
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
 import sys
 
@@ -254,3 +255,110 @@ def test_blow_up_is_caught(tmp_path):
     r = stability.run_one(case, setup, "ci", tmp_path, timeout=300)
     assert not r["survived"]
     assert {"lost", "rho"} <= set(r["fail_kinds"]), r["fails"]
+
+
+# --- the report: docs/stability.md is rendered from docs/stability.json alone -------------
+
+def _row(case, setup, survived, made, **over):
+    r = {"case": case, "setup": setup, "size": "full", "rc": 0, "message": "", "wall_s": 10.0,
+         "command": f"lmp -in inputs/x -var diag inputs/stability/diag.lmp -var case {case}",
+         "rows": 100, "finite": True, "lost": 0, "inside": 0, "drho_max": 0.01,
+         "energy_gain": 0.0, "dt_min_ratio": 0.9, "vmax": 1.0, "ymax": 0.1, "t_end": 0.4,
+         "steps": 1000, "particles": 500, "fail_times": {}, "t_first_fail": None, "fails": [],
+         "fail_kinds": [], "survived": survived, "adaptive": True, "made_by": made}
+    if not survived:
+        r.update(drho_max=0.2, fails=["density off by 20.0 %"], fail_kinds=["rho"],
+                 fail_times={"rho": 0.19}, t_first_fail=0.19)
+    r.update(over)
+    return r
+
+
+def _report_data():
+    # a --work folder given as an absolute path outside the tree (built in pieces: no
+    # tracked file names a machine's folder)
+    work = "/".join(["", "scratch", "me", "runs", "a"])
+    old = {"argv": ["--size", "full"], "date": "2026-01-01", "machine": "x86_64, 2 cores, CPU A",
+           "build": "source at commit 0123abc, plugin built 2026-01-01 10:00 UTC"}
+    new = {"argv": ["--size", "full", "--setups", "guard", "--work", work], "date": "2026-01-02",
+           "machine": "x86_64, 2 cores, CPU A", "build": "plugin built 2026-01-02 10:00 UTC"}
+    rows = [_row("dambreak_T8", "sphcast, Adami wall", False, old),
+            _row("dambreak_T8", stability.COMPLETE, True, new, wall_s=30.0),
+            _row("dambreak_T8", stability.SHEPARD, True, new, wall_s=20.0),
+            _row("hydrostatic", "sphcast, paper wall", True, old)]
+    return {"size": "full", **new, "partial": True, "run_wall_s": 50.0, "results": rows}
+
+
+def test_report_renders_the_json_alone_and_deterministically(tmp_path):
+    """No simulation: the page is a function of the json (twice the same text, --report
+    writes it), with no hand-written section, each row's run from its made_by, no absolute
+    path and no source revision, and findings that hold for the rows."""
+    data = _report_data()
+    page = stability.render_report(data)
+    assert page == stability.render_report(json.loads(json.dumps(data)))
+    (tmp_path / "stability.json").write_text(json.dumps(data))
+    assert stability.main(["--report", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "stability.md").read_text() == page
+    assert stability.main(["--report", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "stability.md").read_text() == page
+    assert "<!--" not in page and "scratch" not in page and "0123abc" not in page
+    assert "--work runs/a" in page
+    # two runs: a table of them, oldest first, and the run of every row
+    runs = page.split("## Runs")[1].split("\n## ")[0]
+    assert "| 1 | `python -m sphcast.stability --size full` | 2026-01-01 |" in runs
+    assert "| 2 | `python -m sphcast.stability --size full --setups guard --work runs/a` |" in runs
+    assert "| sphcast, Adami wall | 1 | **no**: density off by 20.0 % (from t = 0.19 s)" in page
+    assert f"| {stability.COMPLETE} | 2 | yes |" in page
+    found = page.split("## Findings")[1].split("\n## ")[0]
+    assert "Every case has a setup that survives." in found
+    assert ("**dambreak_T8**: 2 of 3 setups survive" in found
+            and f"The cheapest of them is {stability.SHEPARD} (20 s" in found
+            and "The other fails first on density (t = 0.19 s)" in found)
+    assert "**no**: density, t = 0.19 s" in page      # the survival table's first failure
+    for c in ("dambreak_T8", "hydrostatic"):
+        assert stability.CASE_ABOUT[c] in page
+    assert "## Cases" in page and "### jet" not in page   # cases without rows are left out
+
+
+def test_report_of_one_run_names_it_in_the_header():
+    data = _report_data()
+    data["results"] = [r for r in data["results"] if r["made_by"]["date"] == "2026-01-02"]
+    page = stability.render_report(data)
+    assert "## Runs" not in page
+    assert ("Every row comes from one run: `python -m sphcast.stability --size full --setups "
+            "guard --work runs/a` (2026-01-02" in page)
+
+
+def test_docs_page_is_the_rendering_of_its_json():
+    """docs/stability.md is what `python -m sphcast.stability --report` writes from
+    docs/stability.json (rerun it after changing either, or the report's code)."""
+    md, js = ROOT / "docs" / "stability.md", ROOT / "docs" / "stability.json"
+    if not (md.exists() and js.exists()):
+        pytest.skip("no docs/stability.md and .json")
+    assert md.read_text() == stability.render_report(json.loads(js.read_text())), (
+        "docs/stability.md is stale: run python -m sphcast.stability --report")
+
+
+def test_partial_rerun_keeps_the_other_rows_and_their_runs(tmp_path, monkeypatch):
+    """A run of some setups (no simulation: run_one replaced) replaces their rows, keeps the
+    others with their made_by, stamps its own rows with its command line, and rewrites the
+    page from the new json."""
+    data = _report_data()
+    (tmp_path / "stability.json").write_text(json.dumps(data))
+
+    def fake_run_one(case, setup, size, work, timeout=None, force=False, made=None):
+        return _row(case.name, setup.label, True, None, wall_s=5.0) | {"made_by": made}
+
+    monkeypatch.setattr(stability, "run_one", fake_run_one)
+    rc = stability.main(["--cases", "hydrostatic", "--setups", "paper", "--out", str(tmp_path),
+                         "--work", str(tmp_path / "w")])
+    assert rc == 0
+    new = json.loads((tmp_path / "stability.json").read_text())
+    rows = {(r["case"], r["setup"]): r for r in new["results"]}
+    assert len(rows) == len(data["results"])
+    mine = rows[("hydrostatic", "sphcast, paper wall")]["made_by"]
+    assert mine["argv"][:4] == ["--cases", "hydrostatic", "--setups", "paper"]
+    assert not any(a.startswith(str(tmp_path)) for a in mine["argv"])   # public paths
+    for r in data["results"]:
+        if r["case"] != "hydrostatic":
+            assert rows[(r["case"], r["setup"])]["made_by"] == r["made_by"]
+    assert (tmp_path / "stability.md").read_text() == stability.render_report(new)

@@ -2,6 +2,7 @@
 
     python -m sphcast.stability [--size full|ci] [--cases A,B] [--setups A,B] [--force]
                                 [--work results/stability] [--out docs] [--timeout S] [--list]
+    python -m sphcast.stability --report      # rewrite docs/stability.md from docs/stability.json
 
 Each case is a shipped deck run under the wheel's ``lmp`` (``mpirun -np 2`` for the MPI
 case) with ``-var diag inputs/stability/diag.lmp``, which writes one row of diagnostics
@@ -23,6 +24,13 @@ docs/stability.json; ``--size ci`` the sizes of tests/test_stability.py. Finishe
 kept in ``--work`` (one folder per case, setup and size, with the log, the diagnostics and
 ``result.json``) and reused unless ``--force`` or their variables or inputs (deck,
 diag.lmp, the plugin's shared object) changed.
+
+A run of some cases or setups (``--cases``, ``--setups``) replaces their rows in
+stability.json and keeps the others; every row records the run that made it (``made_by``:
+its command line, date, machine and build). docs/stability.md is written whole from
+stability.json by :func:`render_report` (``--report`` does only that): the tables, the
+findings and the provenance come from the data, the descriptions from CASE_ABOUT and
+SETUP_ABOUT.
 """
 
 from __future__ import annotations
@@ -87,12 +95,14 @@ class Case:
     np: int = 1
     progress: tuple | None = None  # (minimum, what it measures)
     note: str = ""
+    same_as: str = ""              # a case whose verdicts this one should reproduce
 
 
 A = 0.05715                        # the dam-break column width (in.dambreak)
 STOCK = "stock (sph/taitwater(/morris) + fix sph + sph/stationary)"
 
 
+SURFACE = "sphcast, Adami wall, reinit/surface, c0 x2"
 SHEPARD = "sphcast, Adami wall, guard, Shepard reinit, c0 x2"
 _SHEPARD_VARS = {"guard": "yes", "reinit": 0.1, "rsurface": "yes", "rtarget": "shepard",
                  "c0fac": 20.0}
@@ -112,7 +122,7 @@ def _tank_setups(extra_stock: dict | None = None) -> list[Setup]:
                {"wall": "adami", "guard": "yes"}),
          Setup("sphcast, paper wall", "dambreak/in.dambreak", {"wall": "paper"}),
          # the surface floor (drops keep rho0) and a stiffer fluid (c0 = 20 sqrt(2gH))
-         Setup("sphcast, Adami wall, reinit/surface, c0 x2", "dambreak/in.dambreak",
+         Setup(SURFACE, "dambreak/in.dambreak",
                {"wall": "adami", "reinit": 0.02, "rsurface": "yes", "c0fac": 20.0}),
          # reinit towards the Shepard mean density (a density filter) at 0.1 per
          # step, with the wall's guard (the casting deck's default)
@@ -130,13 +140,15 @@ def _style_setups(deck: str, buffer: bool = False) -> list[Setup]:
              # the dam break's surviving setup with the inflow buffer
              Setup("sphcast, Adami wall, inlet buffer 3, reinit/surface, c0 x2", deck,
                    {"style": "sphcast", "wall": "adami", "buffer": 3, "reinit": 0.02,
-                    "rsurface": "yes", "c0fac": 20.0}),
+                    "rsurface": "yes", "c0fac": 20.0}, column=SURFACE),
              # the same with reinit towards the Shepard mean density
              Setup("sphcast, Adami wall, inlet buffer 3, guard, Shepard reinit, c0 x2", deck,
-                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_SHEPARD_VARS}),
+                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_SHEPARD_VARS},
+                   column=SHEPARD),
              Setup("sphcast, Adami wall, inlet buffer 3, guard + corners, complete reinit 0.4, c0 x2.5",
                    deck,
-                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_COMPLETE_VARS})] \
+                   {"style": "sphcast", "wall": "adami", "buffer": 3, **_COMPLETE_VARS},
+                   column=COMPLETE)] \
         if buffer else [Setup(SHEPARD, deck, {"style": "sphcast", "wall": "adami", **_SHEPARD_VARS}),
                         Setup(COMPLETE, deck, {"style": "sphcast", "wall": "adami", **_COMPLETE_VARS})]
     return [Setup("sphcast, Adami wall", deck, {"style": "sphcast", "wall": "adami"}), *extra,
@@ -181,7 +193,8 @@ CASES: list[Case] = [
          "dambreak_T8 on 2 ranks (2 x 1 grid, the surge and the re-entry cross x = 2.6 a)",
          _tank_setups(),
          vars={"Tend": 8.0, "Htfac": 12.0, "procs": "2 1 1"},
-         sizes={"ci": {"ndx": 10}, "full": {"ndx": 30}}, g=9.81, lref=2 * A, np=2),
+         sizes={"ci": {"ndx": 10}, "full": {"ndx": 30}}, g=9.81, lref=2 * A, np=2,
+         same_as="dambreak_T8"),
     Case("inlet", "Inlet start-up: poured at 0.5 m/s through a 6 mm slot in the ceiling of "
          "the closed cavity (thin 3D), the first layers between the wall particles, the "
          "fall and the impact on the floor", _style_setups("stability/in.jet", buffer=True),
@@ -190,6 +203,107 @@ CASES: list[Case] = [
                 "full": {"dx": 0.001, "nz": 3, "tend": 0.1}},
          g=9.81, lref=0.04, progress=(0.9, "fall / cavity height")),
 ]
+
+# What each case is and what it tests: fixed text of docs/stability.md (the numbers there
+# are the data's, these are the setups' own).
+CASE_ABOUT = {
+    "dambreak_T8":
+        "Martin & Moyce's water column (a = 57.15 mm wide, 2 a high) collapses in a tank 5 a "
+        "long, a/dx = 30 (`inputs/dambreak/in.dambreak`). It tests the impact of the surge on "
+        "the far wall and the run-up, overturning and re-entry after it. A front that strikes "
+        "a wall at speed V changes the density by about V/c0 (water hammer), and the deck's "
+        "c0 = 10 sqrt(2 g H) (15 m/s) is chosen for the fall, not for that impact. The tank "
+        "is 12 a high (`-var Htfac 12`; the deck's default is 3 a) so that the spray stays in "
+        "the box: a particle that leaves it counts as lost.",
+    "jet":
+        "A 3 m/s jet enters a closed cavity of 60 x 40 mm through a 6 mm slot in its side "
+        "wall until 30 % of it is poured (`inputs/stability/in.jet`: aluminium, rho0 = "
+        "2371 kg/m^3; thin 3D, 3 spacings in z, periodic; dx = 1 mm, 6 particles across the "
+        "slot; c0 = 10 (V + sqrt(2 g Ly)) = 39 m/s). It tests the inlet at speed, the jet's "
+        "impact on the far wall, and walls 3 layers thick against a fast stream. The slot is "
+        "also the cavity's opening: fluid that gets more than dx upstream of the slot's "
+        "outer face is taken out (`fix evaporate`, every 10 steps) and counted (diagnostics "
+        "column `nout`), and `judge` counts it as neither lost nor present. The walls push "
+        "and never pull (fix sphcast/wall's default `tension no`).",
+    "baffle":
+        "The dam break of dambreak_T8 (a/dx = 30, to T = 8) over a baffle a/2 high and only "
+        "3 particles thick (`inputs/stability/in.baffle`): 90-degree convex corners at its "
+        "top, concave ones at its foot, and a wall as thick as the kernel support, with "
+        "fluid on both sides. The progress is the fraction of the water past the baffle. A "
+        "particle exactly on the plane of a wall's first layer (where the guard puts one) "
+        "is not counted as inside: the deck's core region is 1e-6 dx smaller.",
+    "inviscid":
+        "The dam break of dambreak_T8 with no physical viscosity (mu = 0) and Molteni density "
+        "diffusion (0.1). Stock runs with alpha = 0: no artificial viscosity, and it has no "
+        "density diffusion. It tests whether a scheme stays bounded with nothing that damps "
+        "the velocity.",
+    "hydrostatic":
+        "Adami's hydrostatic tank (`inputs/hydrostatic/in.hydrostatic`, H/dx = 20) for 1e5 "
+        "steps (CI: 4000). It tests long-time drift: water at rest must stay at rest. Stock: "
+        "`inputs/stability/in.hydrostatic_stock` (pair sph/taitwater/morris, Lucy kernel of "
+        "support 2.4 dx, fix sph/stationary walls).",
+    "mpi":
+        "dambreak_T8 on 2 MPI ranks (a 2 x 1 grid): the surge and the re-entry cross the "
+        "subdomain boundary at x = 2.6 a at speed. It tests the migration and ghost "
+        "exchange of fluid and wall data: its verdicts should be those of dambreak_T8.",
+    "inlet":
+        "A pour at 0.5 m/s through a 6 mm slot in the ceiling of the jet's cavity (dx = 1 mm, "
+        "to t = 0.1 s; c0 = 10 (V + sqrt(2 g Ly)) = 14 m/s). It tests the start-up of an "
+        "inlet: the first layers between the wall particles of the slot (the Adami wall's "
+        "pressure has the hydrostatic term rho g (y_f - y_b), which pushes a lone falling "
+        "layer up as if fluid stood beneath it), the fall, and the impact on the floor. The "
+        "progress is how far the pour has fallen, over the cavity height.",
+}
+
+# What each setup is (a row of the survival table; the deck variables come from CASES)
+SETUP_ABOUT = {
+    "sphcast, Adami wall":
+        "pair sphcast and fix sphcast/wall `model adami` (Adami, Hu & Adams 2012) on 3 layers "
+        "of wall particles, with the decks' defaults: c0 factor 10, no reinit, Molteni "
+        "density diffusion 0.1 (the hydrostatic tank has none). `inputs/dambreak/in.dambreak` (dambreak_T8, inviscid, mpi) "
+        "runs the wall with `tension yes` (the fluid's tension enters the wall term), in.jet "
+        "and in.baffle with the fix's default `tension no` (walls push and never pull).",
+    "sphcast, Adami wall, inlet buffer 3":
+        "the same with fix sphcast/inlet `buffer 3`: three layers of particles wait upstream "
+        "of the inlet patch, moved at V and not integrated; the deck adds their work on the "
+        "fluid (- sum f . v) to the energy poured in.",
+    "sphcast, Adami wall, guard":
+        "the Adami wall with its penetration guard (fix sphcast/wall `guard yes`): every "
+        "step, a fluid particle below the plane of the first wall layer is put back onto it "
+        "and its velocity into the wall is removed, unless another surface wall particle "
+        "within 1.25 dx has it above its own plane (convex edges, and also concave corners; "
+        "docs/fix_sphcast_wall.md).",
+    "sphcast, paper wall":
+        "fix sphcast/wall `model paper` (Song et al. 2019, eqs. 6-7).",
+    SURFACE:
+        "the Adami wall with fix sphcast/integrate `reinit 0.02 reinit/surface yes`: the "
+        "density relaxes by 0.02 per step towards the kernel sum (divided by that of the "
+        "lattice), and "
+        "drops and the surface are kept from falling below rho0; c0 factor 20 (twice the "
+        "decks' sound speed). In jet and inlet with the inlet buffer 3.",
+    SHEPARD:
+        "the guard, and `reinit 0.1 reinit/surface yes reinit/target shepard`: the density "
+        "relaxes by 0.1 per step towards the Shepard mean of the densities around the "
+        "particle (a density filter), in the interior and at the surface, where it is kept "
+        "from falling below rho0; c0 factor 20. In jet and inlet with the inlet buffer 3.",
+    COMPLETE:
+        "the guard with `guard/corners yes` (below the plane of any concave-corner wall "
+        "particle within 1.25 dx is inside, docs/fix_sphcast_wall.md), and `reinit 0.4 "
+        "reinit/target complete`: the target is G <rho> + (1 - G) rho0, G the filled "
+        "fraction of the kernel and <rho> the Shepard mean, at the rate max(0.4, 1 - G), so "
+        "a lone drop goes to rho0 at once and a full kernel gets the Shepard filter; c0 "
+        "factor 25. In jet and inlet with the inlet buffer 3. The casting deck's `robust` "
+        "numerics are this setup (docs/casting.md).",
+    "sphcast, stock sph/stationary wall":
+        "pair sphcast for the fluid and LAMMPS' fix sph/stationary on the wall particles "
+        "(dynamic boundary particles: no fix sphcast/wall).",
+    STOCK:
+        "LAMMPS' SPH package alone: pair sph/taitwater (artificial viscosity alpha = 0.1; 0 "
+        "in inviscid), in the hydrostatic tank sph/taitwater/morris (laminar viscosity), "
+        "with fix sph and fix sph/stationary walls, at a fixed step and without density "
+        "diffusion.",
+}
+
 # the stock dam-break deck takes no wall, mu, diff or procs of the sphcast deck
 _STOCK_DROP = {"dambreak/in.dambreak_stock": {"wall", "mu", "diff"}}
 
@@ -352,8 +466,10 @@ def _slug(s: str) -> str:
 
 
 def run_one(case: Case, setup: Setup, size: str, work: Path | str, timeout: float | None = None,
-            force: bool = False) -> dict:
-    """Run one case with one setup in work/<size>/<case>--<setup>/ and judge it."""
+            force: bool = False, made: dict | None = None) -> dict:
+    """Run one case with one setup in work/<size>/<case>--<setup>/ and judge it; ``made``
+    (the command line, date, machine and build of the invocation) is stored with a new
+    result as its ``made_by``."""
     d = Path(work) / size / f"{case.name}--{_slug(setup.label)}"
     d.mkdir(parents=True, exist_ok=True)
     res_file = d / "result.json"
@@ -364,7 +480,7 @@ def run_one(case: Case, setup: Setup, size: str, work: Path | str, timeout: floa
                 and not _PLUGIN_MISSING.search(old.get("message", ""))):
             return old
     for attempt in range(3):
-        res = _run(case, setup, size, d, vars_, timeout)
+        res = _run(case, setup, size, d, vars_, timeout, made)
         if not _PLUGIN_MISSING.search(res["message"]):
             break
         time.sleep(60)             # the plugin is being rebuilt: try again in a minute
@@ -409,7 +525,8 @@ def run_env() -> dict:
     return env
 
 
-def _run(case: Case, setup: Setup, size: str, d: Path, vars_: dict, timeout) -> dict:
+def _run(case: Case, setup: Setup, size: str, d: Path, vars_: dict, timeout,
+         made: dict | None = None) -> dict:
     res_file = d / "result.json"
     for f in ("stability.diag", "log.lammps", "result.json"):
         (d / f).unlink(missing_ok=True)
@@ -448,7 +565,8 @@ def _run(case: Case, setup: Setup, size: str, d: Path, vars_: dict, timeout) -> 
         v["survived"] = False
     res = {"case": case.name, "setup": setup.label, "size": size, "deck": f"inputs/{setup.deck}",
            "vars": vars_, "inputs_sha1": _inputs_sha1(setup), "np": case.np, "grid": grid, "rc": rc, "message": message,
-           "wall_s": round(wall, 2), "command": shell_command(case, setup, size), **v}
+           "wall_s": round(wall, 2), "command": shell_command(case, setup, size), **v,
+           **({"made_by": made} if made else {})}
     tmp = res_file.with_suffix(".tmp")
     tmp.write_text(json.dumps(res, indent=1, default=_json_default))
     os.replace(tmp, res_file)
@@ -500,100 +618,293 @@ def _f(x, fmt="{:.3f}"):
     return fmt.format(x)
 
 
-def write_markdown(results: list[dict], path: Path, size: str, argv: list[str],
-                   meta: dict | None = None) -> None:
-    meta = meta or {}
-    by_case: dict[str, list[dict]] = {}
-    for r in results:
-        by_case.setdefault(r["case"], []).append(r)
+# --------------------------------------------------------------------------- the report
+# docs/stability.md is a function of docs/stability.json alone (render_report): the tables,
+# the findings and the provenance of every row come from the data, the descriptions from
+# CASE_ABOUT and SETUP_ABOUT. `python -m sphcast.stability --report` rewrites it.
+
+#: the criteria of judge() as the report names them
+KIND = {"run": "run failed", "nan": "NaN/inf", "lost": "particles lost", "inside": "inside a wall",
+        "rho": "density", "energy": "energy", "dt": "step floor", "progress": "flow stalled"}
+
+
+def _public(text: str) -> str:
+    """A command line as the page prints it: an absolute path by its last two parts."""
+    return re.sub(r"(^|[\s=\"'])/(?:[^\s/\"']+/)*([^\s/\"']+/[^\s/\"']+)", r"\1\2", text)
+
+
+def _plugin(build: str) -> str:
+    """The plugin part of a run's build string (the page names no source revision)."""
+    m = re.search(r"plugin [^,]*", build or "")
+    return m.group(0) if m else "not recorded"
+
+
+def _pct(x) -> str:
+    return _f(None if x is None else 100 * x, "{:.1f} %")
+
+
+def _key(made: dict | None) -> str:
+    return json.dumps(made or {}, sort_keys=True)
+
+
+def report_runs(results: list[dict]) -> list[dict]:
+    """The runs that made the rows (each row's ``made_by``), oldest first, numbered from 1:
+    dicts with ``n``, ``made`` and ``rows``."""
+    runs: dict[str, dict] = {}
+    for i, r in enumerate(results):
+        runs.setdefault(_key(r.get("made_by")),
+                        {"made": r.get("made_by") or {}, "first": i, "rows": []})["rows"].append(r)
+    out = sorted(runs.values(), key=lambda x: (x["made"].get("date", "~"), x["first"]))
+    for n, x in enumerate(out, 1):
+        x["n"] = n
+    return out
+
+
+def first_failure(r: dict) -> tuple[list[str], float | None]:
+    """The criteria of a failed row that failed first, and when (None: no time, a crash or
+    a stalled flow)."""
+    kinds = r.get("fail_kinds") or []
+    ft = {k: t for k, t in (r.get("fail_times") or {}).items() if k in kinds and t is not None}
+    if ft:
+        t = min(ft.values())
+        return [k for k in kinds if ft.get(k) == t], t
+    return kinds[:1], None
+
+
+def _first_text(r: dict) -> str:
+    kinds, t = first_failure(r)
+    what = " + ".join(KIND.get(k, k) for k in kinds) or "failed"
+    return what + (f", t = {t:.3g} s" if t is not None else "")
+
+
+#: the order of the survival table's rows: the walls alone, then the density treatments
+_ORDER = ["sphcast, Adami wall", "sphcast, Adami wall, inlet buffer 3", "sphcast, Adami wall, guard",
+          "sphcast, paper wall", "sphcast, stock sph/stationary wall", STOCK, SURFACE, SHEPARD,
+          COMPLETE]
+
+
+def _columns() -> tuple[list[str], dict]:
+    """The rows of the survival table (setup columns) and the column of each (case, setup
+    label)."""
     column = {(c.name, s.label): s.column for c in CASES for s in c.setups}
-    widest = max(CASES, key=lambda c: len(c.setups))      # its order for the table's columns
-    setups = [s.column for s in widest.setups]
-    setups += [col for col in dict.fromkeys(column.values()) if col not in setups]
-    # the minutes and the build are those of the run that wrote the report; rows kept from
-    # earlier runs (a partial rerun) have their own (stability.json, the findings)
-    total = meta.get("run_wall_s", sum(r["wall_s"] for r in results))
-    partial = meta.get("partial", any(a.startswith(("--setups", "--cases")) for a in argv))
+    cols = list(dict.fromkeys(column.values()))
+    return sorted(cols, key=lambda c: (_ORDER.index(c) if c in _ORDER else len(_ORDER),
+                                       cols.index(c))), column
+
+
+def _by_case(results: list[dict]) -> dict[str, list[dict]]:
+    by: dict[str, list[dict]] = {}
+    for r in results:
+        by.setdefault(r["case"], []).append(r)
+    return {c.name: by[c.name] for c in CASES if c.name in by}
+
+
+def findings(results: list[dict]) -> list[str]:
+    """Statements that hold for these rows: markdown bullets."""
+    by = _by_case(results)
+    cols, column = _columns()
+    L = []
+    none = [n for n, rs in by.items() if not any(r["survived"] for r in rs)]
+    L.append("* " + ("Every case has a setup that survives." if not none else
+                     "No setup survives " + ", ".join(none) + "."))
+    per_col: dict[str, list[dict]] = {}
+    for n, rs in by.items():
+        for r in rs:
+            per_col.setdefault(column.get((n, r["setup"]), r["setup"]), []).append(r)
+    for col in cols:
+        rs = per_col.get(col, [])
+        if rs and all(r["survived"] for r in rs):
+            missing = [n for n in by if n not in {r["case"] for r in rs}]
+            L.append(f"* \"{col}\" survives every case it runs in ({len(rs)} of {len(by)}"
+                     + (f"; it has no run in {', '.join(missing)}" if missing else "") + ").")
+    never = [col for col in cols if per_col.get(col) and not any(r["survived"] for r in per_col[col])]
+    if never:
+        L.append("* These setups survive no case they run in: "
+                 + "; ".join(f"\"{c}\"" for c in never) + ".")
+    machines = {}
+    for x in report_runs(results):
+        for r in x["rows"]:
+            machines[id(r)] = x["made"].get("machine", "")
+    for n, rs in by.items():
+        surv = [r for r in rs if r["survived"]]
+        if surv:
+            s = (f"{len(surv)} of {len(rs)} setups {'survives' if len(surv) == 1 else 'survive'}: "
+                 + "; ".join(f"{r['setup']} ({_pct(r.get('drho_max'))})" for r in surv))
+            if len(surv) > 1:
+                best = min(surv, key=lambda r: r["wall_s"])
+                s += (f". The cheapest of them is {best['setup']} ({best['wall_s']:.0f} s, "
+                      f"{best.get('steps', '?')} steps"
+                      + (", wall times of different machines" if len({machines[id(r)] for r in surv}) > 1
+                         else "") + ")")
+        else:
+            s = f"none of the {len(rs)} setups survives"
+        groups: dict[tuple, list[float | None]] = {}
+        for r in rs:
+            if not r["survived"]:
+                kinds, t = first_failure(r)
+                groups.setdefault(tuple(kinds), []).append(t)
+        if groups:
+            parts = []
+            for kinds, ts in sorted(groups.items(), key=lambda g: (-len(g[1]), g[0])):
+                tt = [t for t in ts if t is not None]
+                when = ("" if not tt else f"t = {min(tt):.3g} s" if min(tt) == max(tt)
+                        else f"t = {min(tt):.3g} to {max(tt):.3g} s")
+                what = " + ".join(KIND.get(k, k) for k in kinds)
+                parts.append(what + (f" ({when})" if len(groups) == 1 and len(ts) == 1 and when
+                                     else "" if len(groups) == 1 and len(ts) == 1 else
+                                     f" ({len(ts)}{', ' + when if when else ''})"))
+            nf = sum(len(ts) for ts in groups.values())
+            s += (". The other fails first on " if nf == 1 else
+                  f". The {nf} others fail first on ") + "; ".join(parts)
+        L.append(f"* **{n}**: {s}.")
+    for c in CASES:
+        if c.same_as and c.name in by and c.same_as in by:
+            ref = {r["setup"]: r for r in by[c.same_as]}
+            pairs = [(r, ref[r["setup"]]) for r in by[c.name] if r["setup"] in ref]
+            if not pairs:
+                continue
+            same = sum(a["survived"] == b["survived"] for a, b in pairs)
+            d = [abs(a["drho_max"] - b["drho_max"]) for a, b in pairs
+                 if math.isfinite(a.get("drho_max", math.nan)) and math.isfinite(b.get("drho_max", math.nan))]
+            L.append(f"* {c.name} against {c.same_as}: the same verdict for {same} of its "
+                     f"{len(pairs)} setups" + (f"; their max abs(rho/rho0 - 1) differ by at most "
+                                               f"{100 * max(d):.2g} percentage points" if d else "") + ".")
+    failed = [r for rs in by.values() for r in rs if not r["survived"]]
+    if failed:
+        rho = [r for r in failed if "rho" in r.get("fail_kinds", [])]
+        rho1 = [r for r in rho if "rho" in first_failure(r)[0]]
+        L.append(f"* The density criterion ({100 * RHO_TOL:.0f} %) fails in {len(rho)} of the "
+                 f"{len(failed)} failed runs, and in {len(rho1)} of them it is the first (or "
+                 "tied first) to fail.")
+    adaptive = [r for rs in by.values() for r in rs if r.get("adaptive", True)
+                and math.isfinite(r.get("dt_min_ratio", math.nan))]
+    if adaptive:
+        low = min(adaptive, key=lambda r: r["dt_min_ratio"])
+        ndt = sum("dt" in r.get("fail_kinds", []) for r in adaptive)
+        L.append((f"* No adaptive run ({len(adaptive)}) fails the step criterion (dt above "
+                  f"{DT_FLOOR} dt0)" if ndt == 0 else
+                  f"* The step criterion (dt above {DT_FLOOR} dt0) fails in {ndt} of the "
+                  f"{len(adaptive)} adaptive runs") + ". The smallest min dt/dt0 is "
+                 f"{low['dt_min_ratio']:.3f} ({low['case']}, {low['setup']}"
+                 + (", a run that stopped on a LAMMPS error" if "run" in low.get("fail_kinds", [])
+                    else "") + ").")
+    return L
+
+
+def render_report(data: dict) -> str:
+    """docs/stability.md from the contents of docs/stability.json (no run, no clock: the
+    same data gives the same page)."""
+    results = data["results"]
+    size = data.get("size", "full")
+    by = _by_case(results)
+    cols, column = _columns()
+    runs = report_runs(results)
+    num = {_key(x["made"]): x["n"] for x in runs}
+    several = len(runs) > 1
+
+    def cmd(made: dict) -> str:
+        argv = made.get("argv")
+        return ("`" + _public(" ".join(["python -m sphcast.stability", shlex.join(argv)])).rstrip()
+                + "`" if argv is not None else "not recorded")
+
     L = ["# Stability", "",
-         "Made by `" + " ".join(["python -m sphcast.stability"] + argv) + "` (from the source tree; "
-         f"{meta.get('date', time.strftime('%Y-%m-%d'))}, {meta.get('machine', _machine())}, "
-         f"{meta.get('build', _build())}, one run at a time, "
-         f"{total / 60:.1f} min of runs). "
-         + ("That run made the rows of the cases and setups it names; the other rows are "
-            "earlier runs kept from the last report (`docs/stability.json` holds every run's "
-            "command; the findings below say when each was made). "
-            if partial else
-            "The numbers below and `docs/stability.json` come from that run. ")
-         + "CI runs the same cases "
-         "at lower resolution in `tests/test_stability.py` (`--size ci`).", "",
-         "A run **survives** when it ends without a LAMMPS error and with no NaN or inf in its "
-         "diagnostics, loses no fluid particle, leaves none inside a wall (past the centre of "
-         "the first layer of wall particles), keeps max |rho/rho0 - 1| below "
-         f"{100 * RHO_TOL:.0f} %, keeps the kinetic energy bounded (KE + PE never more than "
-         f"{100 * ENERGY_TOL:.0f} % of M g L above its start plus what the inlet brought in), keeps the adaptive step above "
-         f"{DT_FLOOR} of the acoustic step at rest (sphcast; stock runs at a fixed step), and, "
-         "where the case measures it, the flow gets where it should. The diagnostics are "
-         "written every 10 steps by `inputs/stability/diag.lmp` (`-var diag`), which every deck "
-         "of the suite includes before its run; `sphcast.stability.judge` reads them.", "",
-         "## Which setups survive which case", "",
-         "| case | " + " | ".join(setups) + " |",
-         "|---|" + "---|" * len(setups)]
-    for c in CASES:
-        if c.name not in by_case:
-            continue
+         "This page is written whole by `python -m sphcast.stability --report` (or `sphcast "
+         "stability --report`) from `docs/stability.json`, without running anything; a run "
+         "of the suite (`python -m sphcast.stability`, the options in its `--help`) updates "
+         "the rows it makes in that file and rewrites both. The descriptions of the cases and "
+         "setups are fixed text of `sphcast.stability` (CASE_ABOUT, SETUP_ABOUT); everything "
+         "else comes from the data. CI runs the same cases at lower resolution in "
+         "`tests/test_stability.py` (`--size ci`).", ""]
+    if several:
+        dates = sorted({x["made"].get("date", "?") for x in runs})
+        L += [f"Size `{size}`. The rows come from {len(runs)} runs of the suite, made "
+              f"{dates[0]} to {dates[-1]} (\"Runs\" below; column \"run\" of each case's table "
+              "names the run of each row).", ""]
+    else:
+        m = runs[0]["made"] if runs else {}
+        L += [f"Size `{size}`. Every row comes from one run: {cmd(m)} ({m.get('date', 'date not recorded')}, "
+              f"{m.get('machine', 'machine not recorded')}, {_plugin(m.get('build', ''))}, "
+              f"{sum(r['wall_s'] for r in results) / 60:.1f} min of runs).", ""]
+    L += ["A run **survives** when it ends without a LAMMPS error and with no NaN or inf in its "
+          "diagnostics, loses no fluid particle, leaves none inside a wall (past the centre of "
+          "the first layer of wall particles), keeps max |rho/rho0 - 1| below "
+          f"{100 * RHO_TOL:.0f} %, keeps the energy bounded (KE + PE never more than "
+          f"{100 * ENERGY_TOL:.0f} % of M g L above its start plus what an inlet brought in), "
+          f"keeps the adaptive step above {DT_FLOOR} of the acoustic step at rest (sphcast; "
+          "stock runs at a fixed step), and, where the case measures it, the flow gets where "
+          "it should. The diagnostics are written every 10 steps by "
+          "`inputs/stability/diag.lmp` (`-var diag`), which every deck of the suite includes "
+          "before its run; `sphcast.stability.judge` reads them. The suite runs one case at a "
+          "time.", "",
+          "## Which setups survive which case", "",
+          "| setup | " + " | ".join(by) + " |", "|---|" + "---|" * len(by)]
+    for col in cols:
         cells = []
-        for s in setups:
-            r = next((x for x in by_case[c.name] if column.get((c.name, x["setup"])) == s), None)
-            if r is None:
-                cells.append("n/a")
-            elif r["survived"]:
-                cells.append(f"yes ({100 * r['drho_max']:.1f} %)")
-            else:
-                when = f" (from t = {r['t_first_fail']:.3g} s)" if r.get("t_first_fail") is not None else ""
-                cells.append("**no**: " + "; ".join(r["fails"]) + when)
-        L.append(f"| {c.name} | " + " | ".join(cells) + " |")
-    L += ["", "'yes (x %)': survived, x the largest abs(rho/rho0 - 1). 'no': what failed, and "
-          "(from t = ...) the simulated time at which the first of the criteria failed. 'n/a': the "
-          "case has no such setup (the hydrostatic deck has no stock-wall option for sphcast).", "",
-          "## Cases", ""]
+        for n, rs in by.items():
+            r = next((x for x in rs if column.get((n, x["setup"])) == col), None)
+            cells.append("n/a" if r is None else f"yes, {_pct(r.get('drho_max'))}" if r["survived"]
+                         else "**no**: " + _first_text(r))
+        if any(c != "n/a" for c in cells):
+            L.append(f"| {col} | " + " | ".join(cells) + " |")
+    L += ["", "'yes, x %': survived, x the largest abs(rho/rho0 - 1). '**no**': the criterion "
+          "that failed first and the simulated time it failed at (every criterion it missed "
+          "is in the case's table). 'n/a': the case has no such setup. In jet and inlet the "
+          "setups with reinit have the inlet buffer too (their labels in the cases' tables).",
+          "", "## Findings", "",
+          "Computed from the rows at each rendering (`sphcast.stability.findings`).", ""]
+    L += findings(results)
+    L += ["", "## Setups", ""]
+    for col in cols:
+        if any(column.get((n, r["setup"])) == col for n, rs in by.items() for r in rs):
+            L.append(f"* **{col}**: {SETUP_ABOUT.get(col, '(no description)')}")
+    if several:
+        L += ["", "## Runs", "", "| run | command | date | machine | plugin | rows | minutes of runs |",
+              "|---|---|---|---|---|---|---|"]
+        for x in runs:
+            m = x["made"]
+            L.append(f"| {x['n']} | {cmd(m)} | {m.get('date', 'not recorded')} | "
+                     f"{m.get('machine', 'not recorded')} | {_plugin(m.get('build', ''))} | "
+                     f"{len(x['rows'])} | {sum(r['wall_s'] for r in x['rows']) / 60:.1f} |")
+        L += ["", "A run's command names the cases and setups it ran (`--cases`, `--setups`: "
+              "words of the setups' labels); its rows are those that no later run replaced."]
+    L += ["", "## Cases", ""]
     for c in CASES:
-        if c.name not in by_case:
+        if c.name not in by:
             continue
-        any_r = by_case[c.name][0]
-        L += [f"### {c.name}", "", c.title + ".", ""]
+        L += [f"### {c.name}", "", CASE_ABOUT.get(c.name, c.title + "."), ""]
         if c.progress:
             L += [f"Progress: {c.progress[1]} (at least {c.progress[0]}).", ""]
-        L += ["| setup | survived | max abs(rho/rho0-1) | lost | inside wall | energy gain (M g L) | "
-              "min dt/dt0 | max abs(v) (m/s) | max y (m) | " + ("progress | " if c.progress else "") +
-              "t end (s) | steps | particles | wall time (s) | LAMMPS message |",
-              "|---|---|---|---|---|---|---|---|---|" + ("---|" if c.progress else "") + "---|---|---|---|---|"]
-        for r in by_case[c.name]:
-            L.append("| " + " | ".join([
-                r["setup"], "yes" if r["survived"] else "**no**",
-                _f(r.get("drho_max"), "{:.4f}"), str(r.get("lost", "")), str(r.get("inside", "")),
-                _f(r.get("energy_gain"), "{:.4f}"),
-                _f(r.get("dt_min_ratio"), "{:.3f}") + ("" if r.get("adaptive", True) else ""),
-                _f(r.get("vmax"), "{:.3g}"), _f(r.get("ymax"), "{:.3g}")] +
+        head = (["setup"] + (["run"] if several else []) +
+                ["verdict", "max abs(rho/rho0-1)", "lost", "inside wall", "energy gain (M g L)",
+                 "min dt/dt0", "max abs(v) (m/s)", "max y (m)"] + (["progress"] if c.progress else [])
+                + ["t end (s)", "steps", "particles", "wall time (s)", "LAMMPS message"])
+        L += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for r in by[c.name]:
+            if r["survived"]:
+                verdict = "yes"
+            else:
+                t = r.get("t_first_fail")
+                verdict = ("**no**: " + "; ".join(r["fails"])
+                           + (f" (from t = {t:.3g} s)" if t is not None else ""))
+            L.append("| " + " | ".join(
+                [r["setup"]] + ([str(num[_key(r.get("made_by"))])] if several else []) + [
+                    verdict, _f(r.get("drho_max"), "{:.4f}"), str(r.get("lost", "")),
+                    str(r.get("inside", "")), _f(r.get("energy_gain"), "{:.4f}"),
+                    _f(r.get("dt_min_ratio"), "{:.3f}"), _f(r.get("vmax"), "{:.3g}"),
+                    _f(r.get("ymax"), "{:.3g}")] +
                 ([_f(r.get("progress"), "{:.2f}")] if c.progress else []) + [
-                _f(r.get("t_end"), "{:.4g}"), str(r.get("steps", "")), str(r.get("particles", "")),
-                _f(r["wall_s"], "{:.1f}"), _clean(r.get("message") or "")]) + " |")
+                    _f(r.get("t_end"), "{:.4g}"), str(r.get("steps", "")), str(r.get("particles", "")),
+                    _f(r["wall_s"], "{:.1f}"), _clean(r.get("message") or "")]) + " |")
         L += ["", "Commands (from the source tree):", "", "```"]
-        for r in by_case[c.name]:
-            L.append(r["command"])
+        L += [_public(r["command"]) for r in by[c.name]]
         L += ["```", ""]
-    # the hand-written findings between the markers survive a regeneration
-    notes = ""
-    if path.exists():
-        m = re.search(re.escape(NOTES[0]) + r".*?" + re.escape(NOTES[1]), path.read_text(), re.S)
-        notes = m.group(0) if m else ""
-    if not notes:
-        notes = f"{NOTES[0]}\n## Findings\n\n(none written yet)\n{NOTES[1]}"
-    k = L.index("## Cases")
-    L[k:k] = [notes, ""]
-    path.write_text("\n".join(L) + "\n")
+    return "\n".join(L).rstrip("\n") + "\n"
 
 
-NOTES = ("<!-- findings: kept by python -m sphcast.stability -->", "<!-- /findings -->")
+def write_report(data: dict, path: Path | str) -> None:
+    from .io import write_atomic
+
+    write_atomic(path, render_report(data))
 
 
 def _toml_value(v) -> str:
@@ -656,9 +967,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="only rewrite OUT/stability.md from OUT/stability.json (runs nothing)")
     a = ap.parse_args(argv)
     if a.report:
-        data = json.loads((Path(a.out) / "stability.json").read_text())
-        write_markdown(data["results"], Path(a.out) / "stability.md", data["size"],
-                       data.get("argv", ["--size", data["size"]]), data)
+        data = json.loads((Path(a.out or "docs") / "stability.json").read_text())
+        write_report(data, Path(a.out or "docs") / "stability.md")
         return 0
     names = [s for s in a.cases.split(",") if s] or [c.name for c in CASES]
     keep = [s for s in a.setups.split(",") if s]
@@ -676,10 +986,14 @@ def main(argv: list[str] | None = None) -> int:
         for c, s in runs:
             print(f"{c.name:12s} {s.label:45s} {shell_command(c, s, a.size)}")
         return 0
+    # the provenance of the rows this invocation makes (a row reused from --work keeps its own)
+    made = {"argv": shown, "date": time.strftime("%Y-%m-%d"), "machine": _machine(),
+            "build": _build()}
     results = []
     for i, (c, s) in enumerate(runs, 1):
-        r = run_one(c, s, a.size, a.work, timeout=a.timeout, force=a.force)
+        r = run_one(c, s, a.size, a.work, timeout=a.timeout, force=a.force, made=made)
         r["adaptive"] = s.adaptive
+        r.setdefault("made_by", made)
         results.append(r)
         print(f"[{i:2d}/{len(runs)}] {c.name:12s} {s.label:45s} "
               f"{'ok  ' if r['survived'] else 'FAIL'} {r['wall_s']:7.1f} s  "
@@ -704,11 +1018,12 @@ def main(argv: list[str] | None = None) -> int:
                              enumerate((c, s) for c in CASES for s in c.setups)}
                     all_res.sort(key=lambda r: order.get((r["case"], r["setup"]), 1e9))
                     partial = len(all_res) > len(results)
-        data = {"size": a.size, "date": time.strftime("%Y-%m-%d"), "machine": _machine(),
-                "build": _build(), "argv": shown, "partial": partial,
+        # the top-level fields are those of the invocation that wrote the file last; each
+        # row's made_by says which run made it
+        data = {"size": a.size, **made, "partial": partial,
                 "run_wall_s": sum(r["wall_s"] for r in results), "results": all_res}
         jf.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
-        write_markdown(all_res, out / "stability.md", a.size, shown, data)
+        write_report(data, out / "stability.md")
     return 0 if all(r["survived"] for r in results) else 1
 
 
