@@ -155,7 +155,7 @@ def test_surface_higher_in_the_middle(plate_run):
     # t3: metal still enters in the middle: the middle is higher, by more than half a
     # particle (measured: 1.9-2.7 mm with buffer and reinit, 2.3 mm with the buffer alone,
     # 4.5 mm with neither). The flattening at t4 is not checked: at dx = 2 mm the t4 - t3
-    # difference (+0.4 and -1.1 mm in two runs) is below one particle (docs/plate_deck.md).
+    # difference (a few tenths of a mm either way) is below one particle (docs/plate_deck.md).
     assert t3["middle_minus_sides"] > 0.5 * DX, t3
 
 

@@ -40,11 +40,8 @@ else:
 # (case, setup word) -> the criteria it misses at --size ci. Setup words: adami, paper,
 # stationary (sphcast with stock sph/stationary walls), stock, buffer (adami with the inlet's
 # inflow buffer), guard (adami with fix sphcast/wall guard yes).
-# Measured 2026-12-22 (a/dx = 10 dam breaks, dx = 2 mm jets; the test is strict both ways,
-# so every entry is what the current code misses, no more and no less): since the
-# 2026-12-15 measurement (commit 54dec4e) the Adami wall no longer loses a particle or lets
-# one inside in the dam breaks and the inlet start-up, the guarded jet runs to its end, and
-# the inlet with stock sph/stationary walls stays within 3 % of rho0.
+# Measured at --size ci (a/dx = 10 dam breaks, dx = 2 mm jets). The test is strict both ways,
+# so every entry is what the current code misses, no more and no less.
 # With walls that push and never pull (fix sphcast/wall tension no, the jet deck's), the
 # Adami wall loses particles in both inlet cases at this size (the jet ends with a failed
 # lammps_create_atoms).

@@ -5,7 +5,7 @@ each fifth of the plate's fill and, for a falling-head run, the stagnation-head 
 a constant run's curve: mound x Q(hm)^2 / Q^2 = mound x (1 - hm/Hb).
 
     sphcast mound-compare OUT1 OUT2 ... --labels "constant Q" "falling head" \
-        -o docs/figures/plate_dx1_mound_pour.png
+        -o mound_pour.png
 """
 
 from __future__ import annotations
