@@ -1,22 +1,31 @@
-"""Pair-loop benchmark: sphcast against stock ``sph/taitwater/morris`` on the same block.
+"""Benchmarks that write docs/performance.md, each mode its own section.
 
-Runs ``inputs/bench/in.bench_block`` (3D periodic block, ~100k particles, perturbed density,
-same support radius and neighbour lists for both styles) several times each, alternating the
-styles so that machine noise hits both alike, and reports the median Pair time per pair
-(pairs inside the support, counted once) and per particle-step. Writes docs/performance.md.
+The default mode, the pair loop: runs ``inputs/bench/in.bench_block`` (3D periodic block,
+~100k particles, perturbed density, same support radius and neighbour lists for both styles)
+with sphcast and with stock ``sph/taitwater/morris``, alternating the styles so that machine
+noise hits both alike, and reports the median Pair time per pair (pairs inside the support,
+counted once) and per particle-step. It writes the page's title and first section, up to the
+line ``<!-- more -->``, and keeps everything after that line.
 
     python -m sphcast.bench [--n 46] [--repeat 5] [--steps 20] [--out docs/performance.md]
 
-With ``--effects`` it measures instead the cost of each opt-in effect of pair sphcast on the
-paper's base configuration (cubic, laminar, molteni 0.1, Adami walls above and below the
-block, no shifting, no corrections): ns per pair of each variant, median of ``--repeat``
-runs interleaved, and the ratio to the base measured in the same session. ``--builds
-full=DIR,base-only=DIR2,...`` names plugin builds (``LAMMPS_PLUGIN_PATH`` of each run);
-the first runs every variant, the others the base only (e.g. a build with
-``-DSPHCAST_BASE_ONLY=ON``: the zero-cost check). It writes its section of docs/performance.md
-between ``<!-- effects -->`` and ``<!-- /effects -->``.
+The other modes each write one named section, between ``<!-- NAME -->`` and
+``<!-- /NAME -->`` (replaced in place, or added at the page's end the first time):
 
-    python -m sphcast.bench --effects --builds full=/tmp/bld,base-only=/tmp/bld-base [--n 40]
+* ``--effects`` (section ``effects``, or ``--section NAME``): the cost of each opt-in effect of
+  pair sphcast on the paper's base configuration (cubic, laminar, molteni 0.1, Adami walls
+  above and below the block, no shifting, no corrections): ns per pair of each variant,
+  median of ``--repeat`` runs interleaved, and the ratio to the base measured in the same
+  session. ``--builds full=DIR,base-only=DIR2,...`` names plugin builds
+  (``LAMMPS_PLUGIN_PATH`` of each run); the first runs every variant (or ``--variants``), the
+  others the base only (e.g. a build with ``-DSPHCAST_BASE_ONLY=ON``: the zero-cost check,
+  ``--variants 0 --section zerocost``).
+* ``--casting`` (section ``casting``): the plate through its case file against the plate deck.
+* ``--scaling`` (section ``scaling``): cost per particle-step of the block at each ``--sizes``.
+* ``--fills DIR,...`` (section ``fills``): cost per particle-step and memory of finished
+  ``sphcast fill`` folders, from their logs (nothing is run).
+
+    python -m sphcast.bench --effects --builds full=DIR,base-only=DIR2 [--n 40]
 """
 
 from __future__ import annotations
@@ -143,12 +152,99 @@ def run_cli(plugin_dir: str, n: int, steps: int, popts: str, shiftA: float, tmp:
     return _pair_cpu(log)
 
 
+MORE = "<!-- more -->"
+DEFAULT_OUT = "docs/performance.md"
+
+#: The page's title and what it is, written by the default mode above its section.
+PAGE_INTRO = [
+    "# Performance",
+    "",
+    "Every section of this page is written by the command named at its top, with the date of",
+    "its measurement: `python -m sphcast.bench` writes this first section, and its modes",
+    "(`--effects`, `--casting`, `--scaling`, `--fills`) each write a section of their own.",
+    "Rerunning one mode replaces its section and keeps the others.",
+    "",
+]
+
+#: Fixed text of the pair-loop section: how the loop that the table times is organised.
+PAIR_NOTES = [
+    "**How pair sphcast's loop is organised.** Each particle's neighbour list is walked in",
+    "chunks of 64 entries, in three passes: the first compacts the entries inside the support,",
+    "without a branch; the second computes the pair terms into local arrays, a loop the",
+    "compiler vectorises; the third makes the sums into i and the scatter to j in list order,",
+    "so the results are the same bits as a single loop's. The pressure, 1/rho, mass and",
+    "viscosity parameter are computed once per particle and step (stock `sph/taitwater/morris`",
+    "recomputes the Tait pressure of j and divides by rho_j^2 in every pair). The loop is a",
+    "template over the pair style's switches (kernel, viscosity, shifting, walls, diffusion,",
+    "corrections), its instance chosen once per `compute()`: an effect switched off is compiled",
+    "out of the loop that runs. With `fix sphcast/wall` the second pass carries a branch for the",
+    "fluid-wall pairs and runs scalar. The runs use the installed plugin: `pip install .` builds",
+    "it portable (a wheel travels); a plain CMake build defaults to `SPHCAST_NATIVE=ON`",
+    "(`-march=native`, and on AVX-512VL CPUs an intrinsics first pass). `-ffp-contract=off`",
+    "keeps every instruction set on the same bits.",
+]
+
+#: --effects: what each effect adds to the loop, per pair and per particle.
+EFFECTS_NOTES = [
+    "**What each effect adds.** `kgc yes`: a pre-pass over the neighbour list (a square root",
+    "and a kernel gradient per pair), an eigenvalue and the inverse of a 3x3 matrix per",
+    "particle and a forward communication of 6 values; in the loop, two matrix-vector products",
+    "per pair and the neighbour's correction matrix read with its record. `tensile yes`: one",
+    "kernel value W and f^4 per pair. `viscosity artificial`: one division per pair. `shift`:",
+    "W per pair, the gradient scatter and a reverse communication. With walls every instance",
+    "runs the second pass scalar (the fluid-wall branch), so these are costs of the scalar loop.",
+]
+
+#: --effects --variants 0: what the base configuration pays for the effects compiled in.
+ZEROCOST_NOTES = [
+    "**What compiled-in effects cost when off.** The base configuration runs the loop instance",
+    "of its own policies in every build; what the full build adds to it is the runtime test of",
+    "LAMMPS' `evflag` and `newton_pair` in the sums pass (the same value for every pair: one",
+    "predicted branch per pair; as template parameters they would make 4 times the instances).",
+]
+
+#: --builds: what the conventional build names stand for.
+BUILD_NOTES = {
+    "full": "`cmake -DCMAKE_BUILD_TYPE=Release` (every effect compiled in: one loop instance "
+            "per combination of the switches)",
+    "base-only": "the same sources with `-DSPHCAST_BASE_ONLY=ON` (only the base "
+                 "configuration's instance, one per dimension; any other setting stops at init)",
+    "installed": "the plugin installed with the package",
+}
+
+#: --casting: the plate deck's settings that set the cost of a fill.
+DECK_NOTES = [
+    "**What the plate deck does for speed** (docs/plate_deck.md). Pair sphcast gives the type",
+    "pairs of two wall-only types a zero cutoff, so LAMMPS lists no wall-wall pair and tests no",
+    "exclusion; the deck has `neighbor multi` with `neigh_modify binsize` half the list cutoff,",
+    "so a wall particle scans only the metal's bins, a skin of 0.5 dx and the density",
+    "re-initialisation every 5 steps (`reinit/every 5`). Between list builds a wall particle",
+    "with no fluid pair costs nothing in the plugin (fix sphcast/wall updates and pair sphcast",
+    "packs only the walls with a fluid pair), though LAMMPS still bins it at each build and",
+    "does its per-atom work each step. fix balance is off by default (`-var balance yes`,",
+    "weighted by the ranks' measured time): with a time weight a run is not reproducible to",
+    "the bit.",
+]
+
+
+def machine() -> str:
+    return f"{platform.machine()}, {os.cpu_count()} cores"
+
+
+def made_by(cmd: str, when: str, where: str) -> str:
+    """The line at the top of every section: the command that wrote it and when it measured."""
+    return f"Made by: `{cmd}`, measured {when} on {where}."
+
+
+def out_option(a) -> str:
+    return "" if a.out == DEFAULT_OUT else f" --out {public_path(a.out)}"
+
+
 def effects(a) -> int:
     builds = [b.split("=", 1) for b in a.builds.split(",")] if a.builds else [
         ("installed", os.environ.get("SPHCAST_PLUGIN_DIR") or "")]
     cut = 2.0 * 1.2 * 0.001
     npairs = count_pairs_walls(a.n, cut)
-    nfluid, nwall = a.n**3, 6 * a.n * a.n
     sel = [int(k) for k in a.variants.split(",")] if a.variants else range(len(EFFECTS))
     runs = [(EFFECTS[k][0], EFFECTS[k][1], EFFECTS[k][2], builds[0]) for k in sel]
     runs += [(EFFECTS[0][0], EFFECTS[0][1], 0, b) for b in builds[1:]]
@@ -164,18 +260,45 @@ def effects(a) -> int:
                 print(f"repeat {rep + 1}/{a.repeat} [{bname}] {lab:45s} Pair CPU {t:.3f} s "
                       f"(wall {w:.3f} s)", flush=True)
     base = statistics.median(times[(EFFECTS[0][0], builds[0][0])])
-    ns = lambda t: t / (a.steps * npairs) * 1e9
+    rows = []
+    for lab, popts, sh, (bname, bdir) in runs:
+        ts = times[(lab, bname)]
+        med = statistics.median(ts)
+        rows.append((bname, lab, med, med / (a.steps * npairs) * 1e9, med / base, min(ts),
+                     max(ts), statistics.median(walls[(lab, bname)])))
+    cmd = "python -m sphcast.bench --effects"
+    if a.builds:    # build folders are this machine's: the command names them by placeholder
+        cmd += " --builds " + ",".join(f"{b}=DIR{k + 1}" for k, (b, _) in enumerate(builds))
+    cmd += f" --n {a.n} --repeat {a.repeat} --steps {a.steps}"
+    if a.variants:
+        cmd += f" --variants {a.variants}"
+    if a.section != "effects":
+        cmd += f" --section {a.section}"
+    lines = effects_lines(a.section, all(k == 0 for k in sel), cmd + out_option(a),
+                          time.strftime("%Y-%m-%d %H:%M"), machine() + " (shared with other work)",
+                          a.n, npairs, a.steps, a.repeat, [b for b, _ in builds], rows,
+                          dirs=bool(a.builds))
+    write_section(Path(a.out), a.section, lines)
+    return 0
+
+
+def effects_lines(section: str, zerocost: bool, cmd: str, when: str, where: str, n: int,
+                  npairs: int, steps: int, repeat: int, builds: list[str], rows: list,
+                  dirs: bool = True) -> list[str]:
+    """The --effects section; rows: (build, variant, median CPU, ns per pair, ratio to base,
+    min, max, median wall); dirs: the command names the builds' folders DIR1, DIR2, ..."""
     lines = [
-        f"<!-- {a.section} -->",
+        f"<!-- {section} -->",
+        "## Zero cost: the base configuration against builds without the effects" if zerocost
+        else "## Cost of each effect, and of having them compiled in",
         "",
-        "## Cost of each effect, and of having them compiled in" if a.section == "effects" else
-        "## Zero cost: the base configuration against builds without the effects",
+        made_by(cmd, when, where),
         "",
-        f"The block of the first table with walls: {nfluid:,} fluid particles (n = {a.n}, periodic in",
-        f"x and y) between 3 layers of Adami dummy particles below and above ({nwall:,} wall",
+        f"The block of the first table with walls: {n**3:,} fluid particles (n = {n}, periodic in",
+        f"x and y) between 3 layers of Adami dummy particles below and above ({6 * n * n:,} wall",
         f"particles, `fix sphcast/wall model adami`), cubic kernel, h = 1.2 dx, {npairs:,} pairs",
-        f"inside the support (fluid-fluid and fluid-wall), {a.steps} steps, 1 MPI rank. Each variant",
-        f"is the median of {a.repeat} runs, all variants interleaved (in alternating order) in one",
+        f"inside the support (fluid-fluid and fluid-wall), {steps} steps, 1 MPI rank. Each variant",
+        f"is the median of {repeat} runs, all variants interleaved (in alternating order) in one",
         "session; ratios are to the base of the first build in the same session. Time is the CPU",
         "time of LAMMPS' `Pair` section (`timer full`: wall x %CPU), steadier than its wall time",
         "on this shared machine (the wall-time median is given too).",
@@ -184,40 +307,52 @@ def effects(a) -> int:
         "| median Pair wall (s) |",
         "|---|---|---|---|---|---|---|",
     ]
-    for lab, popts, sh, (bname, bdir) in runs:
-        ts = times[(lab, bname)]
-        med = statistics.median(ts)
-        lines.append(f"| {bname} | {lab} | {med:.3f} | {ns(med):.2f} | {med / base:.3f} | "
-                     f"{min(ts):.3f}-{max(ts):.3f} | {statistics.median(walls[(lab, bname)]):.3f} |")
-    lines += [
-        "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores (shared with other work), measured "
-        f"{time.strftime('%Y-%m-%d %H:%M')}.",
-        "Builds: " + ", ".join(f"{b} = `{public_path(d)}`" for b, d in builds) + ".",
-        "",
-        f"Made by: `python -m sphcast.bench --effects --builds {','.join(f'{b}={public_path(d)}' for b, d in builds) if a.builds else ''} --n {a.n} "
-        f"--repeat {a.repeat} --steps {a.steps}"
-        + (f" --variants {a.variants} --section {a.section}" if a.variants else "") + "`.",
-        f"<!-- /{a.section} -->",
-    ]
-    write_section(Path(a.out), a.section, lines)
-    return 0
+    for bname, lab, med, ns, ratio, lo, hi, wmed in rows:
+        lines.append(f"| {bname} | {lab} | {med:.3f} | {ns:.2f} | {ratio:.3f} | "
+                     f"{lo:.3f}-{hi:.3f} | {wmed:.3f} |")
+    lines += ["", "Builds: " + "; ".join(
+        f"{b} = {BUILD_NOTES.get(b, 'the plugin build of the folder given for it')}"
+        for b in builds) + "."]
+    if dirs:
+        lines[-1] += (" " + ", ".join(f"DIR{k + 1}" for k in range(len(builds)))
+                      + " in the command: each build's folder (its `sphcastplugin.so`).")
+    lines += ["", *(ZEROCOST_NOTES if zerocost else EFFECTS_NOTES), f"<!-- /{section} -->"]
+    return lines
 
 
 def write_section(out: Path, name: str, lines: list[str]) -> None:
     """Put ``lines`` (which start with ``<!-- NAME -->`` and end with ``<!-- /NAME -->``)
-    into ``out`` in place of that section, or at its end."""
+    into ``out`` in place of that section, or at its end; the rest of the page is kept."""
+    if name == "more":
+        raise ValueError("'more' marks the end of the default mode's section, not a section")
     old = out.read_text() if out.exists() else ""
     sec = "\n".join(lines)
     o, c = f"<!-- {name} -->", f"<!-- /{name} -->"
-    if o in old and c in old:
+    if o in old and c in old.split(o, 1)[1]:
         pre, rest = old.split(o, 1)
         post = rest.split(c, 1)[1]
         new = pre + sec + post
-    else:
+    elif old.strip():
         new = old.rstrip("\n") + "\n\n" + sec + "\n"
+    else:
+        new = sec + "\n"
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(new)
     print(sec)
+
+
+def write_top(out: Path, lines: list[str]) -> None:
+    """Put ``lines`` (the page's title and the default mode's section) at the top of ``out``,
+    in place of everything before the line ``<!-- more -->``, and keep what follows it (the
+    named sections). A page without that line keeps its named sections from the first."""
+    old = out.read_text() if out.exists() else ""
+    if MORE in old:
+        tail = old.split(MORE, 1)[1]
+    else:
+        m = re.search(r"^<!-- [\w-]+ -->$", old, re.M)
+        tail = "\n\n" + old[m.start():] if m else "\n"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines).rstrip("\n") + "\n\n" + MORE + tail)
 
 
 def casting(a) -> int:
@@ -252,30 +387,39 @@ def casting(a) -> int:
                       f"(LAMMPS {res[kind][-1][1]:.1f} s)", flush=True)
     med = {k: (statistics.median(w for w, _ in v), statistics.median(l for _, l in v))
            for k, v in res.items()}
-    lines = [
+    ratio = (med["case"][0] / med["deck"][0], med["case"][1] / med["deck"][1])
+    cmd = f"python -m sphcast.bench --casting --tend {a.tend} --repeat {a.repeat} --np {a.np}"
+    write_section(Path(a.out), "casting",
+                  casting_lines(cmd + out_option(a), time.strftime("%Y-%m-%d"), machine(),
+                                a.tend, a.np, a.repeat, med["deck"], med["case"], ratio))
+    return 0
+
+
+def casting_lines(cmd: str, when: str, where: str, tend: float, np_: int, repeat: int,
+                  deck: tuple, case: tuple, ratio: tuple) -> list[str]:
+    """The --casting section; deck, case, ratio: (whole, LAMMPS) seconds or ratios."""
+    return [
         "<!-- casting -->",
         "## The casting case path against the plate deck",
         "",
-        f"The paper's plate at dx = 2 mm to t = {a.tend} s on {a.np} ranks, the same fill (the "
+        made_by(cmd, when, where),
+        "",
+        f"The paper's plate at dx = 2 mm to t = {tend} s on {np_} ranks, the same fill (the "
         "case's deck is the plate deck's to the bit), `sphcast fill inputs/casting/plate/in.plate` "
         "against `sphcast fill` of the plate's case.toml, alternated, median of "
-        f"{a.repeat}. Whole: the command's wall time (the run and the answers: the deck's "
+        f"{repeat}. Whole: the command's wall time (the run and the answers: the deck's "
         "pictures; the case's pictures, summary, report and ParaView series). LAMMPS: the "
         "run alone (its Loop times).",
         "",
         "| path | whole (s) | LAMMPS (s) |",
         "|---|---|---|",
-        f"| plate deck | {med['deck'][0]:.1f} | {med['deck'][1]:.1f} |",
-        f"| case file | {med['case'][0]:.1f} | {med['case'][1]:.1f} |",
-        f"| ratio | {med['case'][0] / med['deck'][0]:.3f} | {med['case'][1] / med['deck'][1]:.3f} |",
+        f"| plate deck | {deck[0]:.1f} | {deck[1]:.1f} |",
+        f"| case file | {case[0]:.1f} | {case[1]:.1f} |",
+        f"| ratio | {ratio[0]:.3f} | {ratio[1]:.3f} |",
         "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores, measured "
-        f"{time.strftime('%Y-%m-%d')}. Made by: `python -m sphcast.bench --casting --tend "
-        f"{a.tend} --repeat {a.repeat} --np {a.np}`.",
+        *DECK_NOTES,
         "<!-- /casting -->",
     ]
-    write_section(Path(a.out), "casting", lines)
-    return 0
 
 
 def scaling(a) -> int:
@@ -294,37 +438,63 @@ def scaling(a) -> int:
                     print(f"repeat {r + 1}/{a.repeat} n={n} {st:8s} "
                           f"{res[(st, n)][-1]:.1f} ns per particle-step", flush=True)
     med = {k: statistics.median(v) for k, v in res.items()}
-    lines = ["<!-- scaling -->", "## Cost per particle-step against the number of particles", "",
-             f"The block of the pair benchmark at {', '.join(f'{n}^3' for n in sizes)} particles "
-             f"(h = {a.hfac} dx, `kernel {kern}` against stock), {a.steps} steps, 1 rank, median "
-             f"of {a.repeat}, the sizes and styles alternated. LAMMPS' Pair time per "
-             "particle-step; the spread is the largest over the smallest.", "",
-             "| particles | stock (ns) | sphcast (ns) | ratio |", "|---|---|---|---|"]
-    for n in sizes:
-        lines.append(f"| {nat[n]:,} | {med[('stock', n)]:.1f} | {med[('sphcast', n)]:.1f} | "
-                     f"{med[('sphcast', n)] / med[('stock', n)]:.2f} |")
-    for st in ("stock", "sphcast"):
-        v = [med[(st, n)] for n in sizes]
-        lines.append(f"\n{st}: spread {max(v) / min(v):.2f} over the sizes.")
-    lines += ["", f"Machine: {platform.machine()}, {os.cpu_count()} cores, measured "
-              f"{time.strftime('%Y-%m-%d')}. Made by: `python -m sphcast.bench --scaling "
-              f"--sizes {a.sizes} --repeat {a.repeat} --steps {a.steps}`.", "<!-- /scaling -->"]
-    write_section(Path(a.out), "scaling", lines)
+    rows = [(nat[n], med[("stock", n)], med[("sphcast", n)],
+             med[("sphcast", n)] / med[("stock", n)]) for n in sizes]
+    spread = {st: max(med[(st, n)] for n in sizes) / min(med[(st, n)] for n in sizes)
+              for st in ("stock", "sphcast")}
+    cmd = (f"python -m sphcast.bench --scaling --sizes {a.sizes} --repeat {a.repeat} "
+           f"--steps {a.steps}")
+    if a.hfac != 1.2:
+        cmd += f" --hfac {a.hfac}"
+    if kern != "wendland":
+        cmd += f" --kernels {kern}"
+    write_section(Path(a.out), "scaling",
+                  scaling_lines(cmd + out_option(a), time.strftime("%Y-%m-%d"), machine(), sizes,
+                                a.hfac, kern, a.steps, a.repeat, rows, spread))
     return 0
 
 
+def scaling_lines(cmd: str, when: str, where: str, sizes: list[int], hfac: float, kern: str,
+                  steps: int, repeat: int, rows: list, spread: dict) -> list[str]:
+    """The --scaling section; rows: (particles, stock ns, sphcast ns, ratio)."""
+    lines = ["<!-- scaling -->", "## Cost per particle-step against the number of particles", "",
+             made_by(cmd, when, where), "",
+             f"The block of the pair benchmark at {', '.join(f'{n}^3' for n in sizes)} particles "
+             f"(h = {hfac} dx, `kernel {kern}` against stock), {steps} steps, 1 rank, median "
+             f"of {repeat}, the sizes and styles alternated. LAMMPS' Pair time per "
+             "particle-step; the spread is the largest over the smallest.", "",
+             "| particles | stock (ns) | sphcast (ns) | ratio |", "|---|---|---|---|"]
+    for natoms, stock, ours, ratio in rows:
+        lines.append(f"| {natoms:,} | {stock:.1f} | {ours:.1f} | {ratio:.2f} |")
+    for st in ("stock", "sphcast"):
+        lines += ["", f"{st}: spread {spread[st]:.2f} over the sizes."]
+    return lines + ["<!-- /scaling -->"]
+
+
 def fills(a) -> int:
-    """Cost per particle-step (and memory) of finished `sphcast fill` case folders, from their
-    LAMMPS logs: the Atoms column integrated over the steps, the Loop times, the ranks."""
-    from .io import loop_time, public_path, read_thermo
+    """Cost per particle-step (and memory) of finished `sphcast fill` folders, from their
+    LAMMPS logs: the Atoms column integrated over the steps, the Loop times, the ranks. A
+    case folder's status.json gives dx and the wall particles; a deck's folder, its
+    summary.json and the log's 'atoms in group wall'."""
+    from .io import read_thermo
 
     rows = []
     for d in [Path(x) for x in a.fills.split(",")]:
         log = d / "log.lammps"
-        st = json.loads((d / "status.json").read_text())
-        nwall = int(st.get("wall_particles", 0))
+        if not log.exists():
+            raise SystemExit(f"sphcast.bench --fills: {d} has no log.lammps")
+        text = log.read_text(errors="replace")
+        info = {}
+        for f in ("summary.json", "status.json"):
+            if (d / f).exists():
+                info.update(json.loads((d / f).read_text()))
+        if "wall_particles" in info:
+            nwall = int(info["wall_particles"])
+        else:
+            m = re.findall(r"^\s*(\d+) atoms in group wall\s*$", text, re.M)
+            nwall = int(m[-1]) if m else 0
         ps = mps = 0.0
-        steps = 0
+        steps = natoms = 0
         for cols, r in read_thermo(log):
             if "Step" not in cols or "Atoms" not in cols:
                 continue
@@ -336,17 +506,29 @@ def fills(a) -> int:
             if r:
                 steps = max(steps, int(r[-1][i]))
                 natoms = int(r[-1][j])
-        m = re.findall(r"Loop time of [0-9.eE+-]+ on (\d+) procs", log.read_text())
+        if not ps:
+            raise SystemExit(f"sphcast.bench --fills: {log} has no thermo with Step and Atoms")
+        m = re.findall(r"Loop time of [0-9.eE+-]+ on (\d+) procs", text)
         ranks = int(m[-1]) if m else 1
-        loop = loop_time(log)
         rss = None
         tv = d / "time.txt"           # /usr/bin/time -v of the run, if there
         if tv.exists():
             mm = re.search(r"Maximum resident set size \(kbytes\): (\d+)", tv.read_text())
             rss = int(mm.group(1)) * 1024 if mm else None
-        rows.append((st.get("dx"), natoms, steps, loop, ranks, ps, mps, rss, public_path(d)))
+        rows.append((info.get("dx"), natoms, steps, loop_time(log), ranks, ps, mps, rss,
+                     public_path(d)))
+    cmd = "python -m sphcast.bench --fills " + ",".join(r[-1] for r in rows) + out_option(a)
+    write_section(Path(a.out), "fills", fills_lines(cmd, time.strftime("%Y-%m-%d"), machine(),
+                                                    rows))
+    return 0
+
+
+def fills_lines(cmd: str, when: str, where: str, rows: list) -> list[str]:
+    """The --fills section; rows: (dx, particles at the end, steps, loop s, ranks,
+    particle-steps, metal particle-steps, largest RSS of a rank or None, folder)."""
     lines = ["<!-- fills -->", "## Cost per particle-step of the casting fills", "",
-             "Finished `sphcast fill` case folders, from their LAMMPS logs: particle-steps "
+             made_by(cmd, when, where), "",
+             "Finished `sphcast fill` folders, from their LAMMPS logs: particle-steps "
              "are the Atoms column integrated over the steps (wall particles included; the "
              "metal's alone beside them), the cost is the Loop time times the ranks over them. "
              "Memory: the largest resident set of one rank (`/usr/bin/time -v`, when the "
@@ -356,15 +538,47 @@ def fills(a) -> int:
              "|---|---|---|---|---|---|---|---|"]
     for dx, n, steps, loop, ranks, ps, mps, rss, _ in rows:
         bpp = f"{rss * ranks / n:,.0f}" if rss else "n/a"
-        lines.append(f"| {dx * 1e3:g} | {n:,} | {steps:,} | {loop:.0f} | {ranks} | "
-                     f"{loop * ranks / ps * 1e9:.0f} | {loop * ranks / mps * 1e6:.2f} | {bpp} |")
+        metal = f"{loop * ranks / mps * 1e6:.2f}" if mps else "n/a"
+        lines.append(f"| {dx * 1e3:g} | " if dx else "| n/a | ")
+        lines[-1] += (f"{n:,} | {steps:,} | {loop:.0f} | {ranks} | "
+                      f"{loop * ranks / ps * 1e9:.0f} | {metal} | {bpp} |")
     c = [loop * ranks / ps for _, _, _, loop, ranks, ps, _, _, _ in rows]
     lines += ["", f"Spread of the cost per particle-step over the fills: {max(c) / min(c):.2f}.",
-              "", f"Machine: {platform.machine()}, {os.cpu_count()} cores, measured "
-              f"{time.strftime('%Y-%m-%d')}. Made by: `python -m sphcast.bench --fills "
-              + ",".join(r[-1] for r in rows) + "`.", "<!-- /fills -->"]
-    write_section(Path(a.out), "fills", lines)
-    return 0
+              "<!-- /fills -->"]
+    return lines
+
+
+def pair_lines(cmd: str, when: str, where: str, natoms: int, npairs: int, hfac: float,
+               steps: int, repeat: int, rows: list) -> list[str]:
+    """The page's title and the pair-loop section; rows: (style, median Pair s, ns per pair,
+    ns per particle-step, ratio to stock)."""
+    label = {"stock": "stock `sph/taitwater/morris` (Lucy)"}
+    lines = [
+        *PAGE_INTRO,
+        "## Pair loop: sphcast against stock, same block, same lists",
+        "",
+        made_by(cmd, when, where),
+        "",
+        f"3D periodic block of {natoms:,} particles (dx = 1 mm, perturbed density, random",
+        f"velocities 0.01 m/s), support radius {hfac * 2:.1f} dx for both styles (sphcast h = {hfac} dx,",
+        f"stock cutoff 2h), {npairs:,} pairs inside the support ({2 * npairs / natoms:.1f} neighbours",
+        f"per particle), {steps} steps, 1 MPI rank, median of {repeat} runs alternating the styles.",
+        "Time is LAMMPS' `Pair` section (force loop only; neighbour lists and integration apart).",
+        "",
+        "| pair style | median Pair time (s) | ns per pair | ns per particle-step | ratio to stock |",
+        "|---|---|---|---|---|",
+    ]
+    for style, med, nsp, nsa, ratio in rows:
+        name = label.get(style, f"`sphcast kernel {style}`")
+        lines.append(f"| {name} | {med:.3f} | {nsp:.2f} | {nsa:.1f} | {ratio:.2f} |")
+    lines += [
+        "",
+        "The machine is shared: compare the ratios, which come from runs interleaved in one",
+        "session, more than the absolute figures.",
+        "",
+        *PAIR_NOTES,
+    ]
+    return lines
 
 
 def main(argv=None) -> int:
@@ -374,13 +588,13 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--hfac", type=float, default=1.2, help="h/dx (support 2h)")
     ap.add_argument("--kernels", default="wendland,cubic")
-    ap.add_argument("--out", default="docs/performance.md")
+    ap.add_argument("--out", default=DEFAULT_OUT)
     ap.add_argument("--effects", action="store_true",
                     help="cost of each effect of pair sphcast on the base configuration")
     ap.add_argument("--variants", default="",
                     help="indices into EFFECTS (--effects), e.g. 0 for the base alone; default all")
     ap.add_argument("--section", default="effects",
-                    help="name of the docs section it writes (<!-- NAME --> ... <!-- /NAME -->)")
+                    help="--effects: name of the section it writes (<!-- NAME --> ... <!-- /NAME -->)")
     ap.add_argument("--builds", default="",
                     help="NAME=PLUGIN_DIR,... (--effects): the first runs every variant")
     ap.add_argument("--casting", action="store_true",
@@ -421,42 +635,14 @@ def main(argv=None) -> int:
     med_stock = statistics.median(times["stock"])
     for style, ts in times.items():
         med = statistics.median(ts)
-        ns_pair = med / (a.steps * npairs) * 1e9
-        ns_atom = med / (a.steps * natoms) * 1e9
-        rows.append((style, med, ns_pair, ns_atom, med / med_stock))
-    label = {"stock": "stock `sph/taitwater/morris` (Lucy)"}
-    lines = [
-        "# Performance",
-        "",
-        "## Pair loop: sphcast against stock, same block, same lists",
-        "",
-        f"3D periodic block of {natoms:,} particles (dx = 1 mm, perturbed density, random",
-        f"velocities 0.01 m/s), support radius {a.hfac * 2:.1f} dx for both styles (sphcast h = {a.hfac} dx,",
-        f"stock cutoff 2h), {npairs:,} pairs inside the support ({2 * npairs / natoms:.1f} neighbours",
-        f"per particle), {a.steps} steps, median of {a.repeat} runs alternating the styles.",
-        "Time is LAMMPS' `Pair` section (force loop only; neighbour lists and integration apart).",
-        "",
-        "| pair style | median Pair time (s) | ns per pair | ns per particle-step | ratio to stock |",
-        "|---|---|---|---|---|",
-    ]
-    for style, med, nsp, nsa, ratio in rows:
-        name = label.get(style, f"`sphcast kernel {style}`")
-        lines.append(f"| {name} | {med:.3f} | {nsp:.2f} | {nsa:.1f} | {ratio:.2f} |")
-    lines += [
-        "",
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()},",
-        f"measured {time.strftime('%Y-%m-%d')} (1 MPI rank). The machine is shared: compare the ratios,",
-        "which come from runs interleaved in one session, more than the absolute figures.",
-        "",
-        "Made by: `python -m sphcast.bench` (options: `--n`, `--repeat`, `--steps`, `--hfac`).",
-        "",
-    ]
-    out = Path(a.out)
-    old = out.read_text() if out.exists() else ""
-    # keep sections written by other benchmarks (after a line '<!-- more -->')
-    tail = old.split("<!-- more -->", 1)[1] if "<!-- more -->" in old else ""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + ("\n<!-- more -->" + tail if tail else ""))
+        rows.append((style, med, med / (a.steps * npairs) * 1e9, med / (a.steps * natoms) * 1e9,
+                     med / med_stock))
+    cmd = (f"python -m sphcast.bench --n {a.n} --repeat {a.repeat} --steps {a.steps} "
+           f"--hfac {a.hfac} --kernels {a.kernels}" + out_option(a))
+    lines = pair_lines(cmd, time.strftime("%Y-%m-%d"),
+                       f"{machine()}, Python {platform.python_version()}", natoms, npairs,
+                       a.hfac, a.steps, a.repeat, rows)
+    write_top(Path(a.out), lines)
     print("\n".join(lines))
     return 0
 
