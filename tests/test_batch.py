@@ -1,6 +1,6 @@
 """sphcast batch: sweeps over decks, resumable results, errors recorded, sweep-file checks.
 
-Every run goes through the command line in a subprocess (``python -m sphcast.batch``), with the
+Every run goes through the command line in a subprocess (``sphcast batch``), with the
 package of this source tree first on the path, so that the runner, its workers and the
 progress output are tested as a user sees them.
 """
@@ -40,7 +40,7 @@ def env() -> dict:
 
 
 def batch_cmd(*args) -> list[str]:
-    return [sys.executable, "-m", "sphcast.batch", *map(str, args)]
+    return [sys.executable, "-m", "sphcast.sweep.batch", *map(str, args)]
 
 
 def batch(*args, timeout=120, cwd=ROOT) -> subprocess.CompletedProcess:
@@ -292,7 +292,7 @@ def test_shipped_sweeps_parse(sweep):
 
 
 def test_report_pareto(tmp_path):
-    """python -m sphcast.report on a results folder: the plot, the cheapest case per
+    """sphcast report on a results folder: the plot, the cheapest case per
     tolerance and the Pareto front (cases no other beats in both time and error)."""
     res = tmp_path / "results" / "toy"
     res.mkdir(parents=True)
@@ -305,7 +305,7 @@ def test_report_pareto(tmp_path):
     lines.append("f,g,in.x,error,80,cubic,,,,,,Lost atoms")
     (res / "summary.csv").write_text("\n".join(lines) + "\n")
     out = tmp_path / "docs" / "accuracy-cost.md"
-    p = subprocess.run([sys.executable, "-m", "sphcast.report", str(res), "--out", str(out)],
+    p = subprocess.run([sys.executable, "-m", "sphcast.sweep.report", str(res), "--out", str(out)],
                        env=env(), capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     md = out.read_text()
@@ -321,14 +321,14 @@ def test_report_pareto(tmp_path):
 
 
 def test_stability_sweep_judges_as_the_suite(tmp_path):
-    """`python -m sphcast.stability --sweep` writes the suite as a sweep (metric
+    """`sphcast stability --sweep` writes the suite as a sweep (metric
     stability:CASE); `sphcast batch` on it gives each run the verdict and max |rho/rho0 - 1|
-    that sphcast.stability.run_one gives the same run (CI size: the baffle with the
+    that sphcast.verify.stability.run_one gives the same run (CI size: the baffle with the
     surviving setup, which survives; stock sph/taitwater on the same baffle, which does not;
     the plain Adami wall's jet, which crashes). An unknown stability case or a metric that is
     not a string is a sweep error."""
     sw = tmp_path / "stab.toml"
-    p = subprocess.run([sys.executable, "-m", "sphcast.stability", "--size", "ci", "--cases",
+    p = subprocess.run([sys.executable, "-m", "sphcast.verify.stability", "--size", "ci", "--cases",
                         "baffle", "--setups", "complete reinit,stock sph/taitwater", "--sweep",
                         str(sw)], cwd=ROOT, env=env(), capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
@@ -338,7 +338,7 @@ def test_stability_sweep_judges_as_the_suite(tmp_path):
     assert p.returncode == 0, p.stderr[-2000:]
     rows = {r["group"]: r for r in read_summary(out)}
     sys.path.insert(0, str(ROOT / "scripts"))
-    from sphcast import stability
+    from sphcast.verify import stability
 
     case = stability.case_by_name("baffle")
     seen = set()

@@ -1,4 +1,4 @@
-"""docs/performance.md is written whole by ``python -m sphcast.bench``: its default mode writes
+"""docs/performance.md is written whole by ``sphcast bench``: its default mode writes
 the title and the first section (up to ``<!-- more -->``), every other mode one named section.
 These checks run no benchmark: they exercise the section writers on the page as it is and on
 a made-up finished fill folder."""
@@ -9,7 +9,7 @@ import json
 import re
 from pathlib import Path
 
-from sphcast import bench
+from sphcast.verify import bench
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "performance.md"
@@ -28,7 +28,7 @@ def test_every_section_of_the_page_names_its_command_and_date_at_its_top():
     assert len(blocks) == 1 + len(re.findall(r"^<!-- [\w-]+ -->$", more, re.M))
     for b in blocks:
         head = [line for line in b.splitlines() if line and not line.startswith("<!--")]
-        assert head[0].lstrip("# ") and head[1].startswith("Made by: `python -m sphcast.bench")
+        assert head[0].lstrip("# ") and head[1].startswith("Made by: `sphcast bench")
         assert re.search(r"measured 20\d\d-\d\d-\d\d", head[1]), head[1]
     # nothing outside the sections: the page is the commands' output alone
     rest = more
@@ -41,7 +41,7 @@ def test_a_mode_replaces_its_own_section_and_keeps_the_others(tmp_path):
     page = tmp_path / "perf.md"
     page.write_text(PAGE.read_text())
     before = sections(page.read_text())
-    lines = bench.casting_lines("python -m sphcast.bench --casting", "2000-01-01", "x", 0.1, 2,
+    lines = bench.casting_lines("sphcast bench --casting", "2000-01-01", "x", 0.1, 2,
                                 1, (2.0, 1.0), (3.0, 1.5), (1.5, 1.5))
     bench.write_section(page, "casting", lines)
     after = page.read_text()
@@ -49,7 +49,7 @@ def test_a_mode_replaces_its_own_section_and_keeps_the_others(tmp_path):
     assert {k: v for k, v in sections(after).items() if k != "casting"} == \
         {k: v for k, v in before.items() if k != "casting"}
     # the default mode rewrites the top alone
-    top = bench.pair_lines("python -m sphcast.bench", "2000-01-01", "x", 512, 10000, 1.2, 2, 1,
+    top = bench.pair_lines("sphcast bench", "2000-01-01", "x", 512, 10000, 1.2, 2, 1,
                            [("stock", 1.0, 1.0, 1.0, 1.0), ("wendland", 0.5, 0.5, 0.5, 0.5)])
     bench.write_top(page, top)
     text = page.read_text()
@@ -59,12 +59,12 @@ def test_a_mode_replaces_its_own_section_and_keeps_the_others(tmp_path):
 
 def test_sections_written_before_the_top_are_kept(tmp_path):
     page = tmp_path / "perf.md"
-    sec = bench.scaling_lines("python -m sphcast.bench --scaling", "2000-01-01", "x", [6], 1.2,
+    sec = bench.scaling_lines("sphcast bench --scaling", "2000-01-01", "x", [6], 1.2,
                               "wendland", 2, 1, [(216, 2.0, 1.0, 0.5)],
                               {"stock": 1.0, "sphcast": 1.0})
     bench.write_section(page, "scaling", sec)
     assert page.read_text() == "\n".join(sec) + "\n"
-    top = bench.pair_lines("python -m sphcast.bench", "2000-01-01", "x", 512, 10000, 1.2, 2, 1,
+    top = bench.pair_lines("sphcast bench", "2000-01-01", "x", 512, 10000, 1.2, 2, 1,
                            [("stock", 1.0, 1.0, 1.0, 1.0)])
     bench.write_top(page, top)
     bench.write_top(page, top)
@@ -97,7 +97,7 @@ def test_fills_writes_its_section_at_the_end_of_the_page(tmp_path):
     # 2,400 particle-steps (400 of metal), 2.5 s on 2 ranks
     assert c[1:5] == ["140", "20", "2", "2"] and c[5] == f"{5 / 2400 * 1e9:.0f}"
     assert c[6] == f"{5 / 400 * 1e6:.2f}" and c[7] == "n/a"
-    assert sec.splitlines()[3].startswith("Made by: `python -m sphcast.bench --fills ")
+    assert sec.splitlines()[3].startswith("Made by: `sphcast bench --fills ")
     # a second run replaces it; the other sections stay as they were
     assert bench.main(["--fills", str(d), "--out", str(page)]) == 0
     again = page.read_text()

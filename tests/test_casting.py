@@ -187,11 +187,11 @@ def test_generated_deck_reruns_under_plain_lmp(l_case):
 
 
 def test_casting_benchmark_writes_its_table(tmp_path):
-    """python -m sphcast.bench --casting at a toy size (the plate to 0.15 s, once each way)
+    """sphcast bench --casting at a toy size (the plate to 0.15 s, once each way)
     writes a well-formed section (no assertion on any time: speed lives in docs/)."""
     out = tmp_path / "perf.md"
     out.write_text("# Performance\n")
-    p = sphcast_module("sphcast.bench", "--casting", "--tend", "0.15", "--repeat", "1",
+    p = sphcast_module("sphcast.verify.bench", "--casting", "--tend", "0.15", "--repeat", "1",
                        "--out", str(out), cwd=tmp_path)
     assert p.returncode == 0, p.stderr[-2000:]
     text = out.read_text()
@@ -283,10 +283,10 @@ def test_resolution_study(tmp_path):
 
 
 def test_pair_and_scaling_benchmarks_write_their_tables(tmp_path):
-    """python -m sphcast.bench (the pair table) and --scaling at a toy size write well-formed
+    """sphcast bench (the pair table) and --scaling at a toy size write well-formed
     tables (no assertion on any time: speed lives in docs/performance.md)."""
     out = tmp_path / "perf.md"
-    p = sphcast_module("sphcast.bench", "--n", "8", "--repeat", "1", "--steps", "2",
+    p = sphcast_module("sphcast.verify.bench", "--n", "8", "--repeat", "1", "--steps", "2",
                        "--out", str(out), cwd=tmp_path)
     assert p.returncode == 0, p.stderr[-2000:]
     text = out.read_text()
@@ -294,7 +294,7 @@ def test_pair_and_scaling_benchmarks_write_their_tables(tmp_path):
             and not r.startswith("|---")]
     assert len(rows) == 3 and rows[0].startswith("| stock")
     assert all(len(r.split("|")) == 7 and float(r.split("|")[5]) > 0 for r in rows)
-    p = sphcast_module("sphcast.bench", "--scaling", "--sizes", "6,8", "--repeat", "1",
+    p = sphcast_module("sphcast.verify.bench", "--scaling", "--sizes", "6,8", "--repeat", "1",
                        "--steps", "2", "--out", str(out), cwd=tmp_path)
     assert p.returncode == 0, p.stderr[-2000:]
     text = out.read_text()
@@ -306,11 +306,11 @@ def test_pair_and_scaling_benchmarks_write_their_tables(tmp_path):
 
 
 def test_fills_benchmark_reads_a_finished_case(l_case, tmp_path):
-    """python -m sphcast.bench --fills on the L case's folder: one well-formed row, the
+    """sphcast bench --fills on the L case's folder: one well-formed row, the
     particle-steps from its log (no assertion on any time)."""
     _, out, s = l_case
     perf = tmp_path / "perf.md"
-    p = sphcast_module("sphcast.bench", "--fills", str(out), "--out", str(perf), cwd=tmp_path)
+    p = sphcast_module("sphcast.verify.bench", "--fills", str(out), "--out", str(perf), cwd=tmp_path)
     assert p.returncode == 0, p.stderr[-2000:]
     sec = perf.read_text().split("<!-- fills -->")[1]
     (row,) = [r for r in sec.splitlines() if r.startswith("| 2 |")]

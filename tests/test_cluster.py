@@ -5,7 +5,6 @@ lmp and runs; bad settings stop the configure with an error naming the setting."
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys

@@ -3,7 +3,7 @@ and against stock sph/taitwater + fix sph + fix sph/stationary on the same deck.
 
 import pytest
 
-from sphcast.cases import dambreak
+from sphcast.verify.cases import dambreak
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,7 @@ def test_density_diffusion_damps_the_noise():
         log = f"{tmp}/log.{diff.split()[0]}"
         l = sphcast.lammps(["-screen", "none", "-log", log, "-nocite", "-var", "ndx", "20",
                             "-var", "diff", diff, "-var", "out", f"{tmp}/f"])
-        from sphcast.bench import find_deck
+        from sphcast.io import find_input as find_deck
         l.file(str(find_deck("dambreak/in.dambreak")))
         l.close()
         num = re.compile(r"^\s*-?[0-9.]+(e[-+]?[0-9]+)?$", re.I)
@@ -74,14 +74,14 @@ def test_density_diffusion_damps_the_noise():
 
 
 def test_refine_scores_on_curves_with_known_answers():
-    """sphcast.refine's alternatives to M&M's clock (the reference README: 'align ... or
+    """sphcast.verify.refine's alternatives to M&M's clock (the reference README: 'align ... or
     compare the slope of Z(T)'): the experiment itself, late by 0.3 and sampled finely, has a
     best shift of -0.3 with no error left, and its slope error is zero; the same curve run 5 %
     faster (T / 1.05) has a slope error of +5 %, whatever the clock."""
     import numpy as np
 
-    from sphcast.cases import martin_moyce_front
-    from sphcast.refine import best_shift_errors, slope_error
+    from sphcast.verify.cases import martin_moyce_front
+    from sphcast.verify.refine import best_shift_errors, slope_error
 
     ref = martin_moyce_front()
     Z = np.linspace(1.0, 4.3, 400)

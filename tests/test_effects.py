@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import INPUTS, expect_error, gather, lmp, read_dump_sorted, run_lmp_cli
-from sphcast.cases import dambreak, hydrostatic
+from sphcast.verify.cases import dambreak, hydrostatic
 
 HYDRO = INPUTS / "hydrostatic" / "in.hydrostatic"
 DAMBREAK = INPUTS / "dambreak" / "in.dambreak"
@@ -312,7 +312,7 @@ def test_dambreak_fourtakas_damps_the_noise(tmp_path):
     """Largest density deviation max |rho/rho0 - 1| over the dam break run (thermo f_int[3]):
     fourtakas like molteni, below half of none."""
     import sphcast
-    from sphcast.bench import find_deck
+    from sphcast.io import find_input as find_deck
 
     num = re.compile(r"^\s*-?[0-9.]+(e[-+]?[0-9]+)?$", re.I)
 

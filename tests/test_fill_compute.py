@@ -111,7 +111,7 @@ def test_speeds_and_leaks():
         "velocity topleft set 1.0 0 0 units box",
         "region deep block 3 4 3 4 1 2 units lattice", "group deep region deep",
         "velocity deep set 5.0 0 0 units box",
-        f"region speed block INF INF INF INF INF INF units box",
+        "region speed block INF INF INF INF INF INF units box",
         f"compute fill metal sphcast/fill {V!r} region cavity vcrit 0.5 speed/region speed",
         "run 0",
     ]
@@ -220,7 +220,7 @@ def test_errors(args, words):
 
 
 def test_error_arrival_beyond_cutoff():
-    expect_error(BASE + [f"compute fill metal sphcast/fill 1e-6 wall wall arrival 0.01",
+    expect_error(BASE + ["compute fill metal sphcast/fill 1e-6 wall wall arrival 0.01",
                          "run 0"], [ERR, "arrival distance", "cutoff"])
 
 

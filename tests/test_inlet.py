@@ -22,7 +22,7 @@ BOX = [
     "region box block -0.006 0.006 -0.006 0.006 -0.04 0.002", "create_box 1 box",
     f"mass 1 {RHO0 * DX**3!r}",
 ]
-PAIR = BOX + [f"pair_style sphcast kernel wendland viscosity none diffusion none",
+PAIR = BOX + ["pair_style sphcast kernel wendland viscosity none diffusion none",
               f"pair_coeff 1 1 {RHO0} {C0} 0.0 {H!r}"]
 SETUP = PAIR + [f"neighbor {0.3 * DX!r} bin", "neigh_modify every 1 delay 0 check yes",
                 f"timestep {DT!r}", "group metal type 1", "fix int metal sphcast/integrate"]
@@ -423,7 +423,7 @@ def test_variable_rate_restart_continues(tmp_path):
     """500 steps, write_restart, read_restart, 500 steps with `flow v_q` (a falling rate) gives
     the pour of 1000 straight steps: the distance travelled and the last rate are in the file."""
     def deck(l):
-        for c in [f"variable q equal 3.0e-5*(1.0-time/0.05)",
+        for c in ["variable q equal 3.0e-5*(1.0-time/0.05)",
                   f"fix in metal sphcast/inlet 1 dx {DX} {DISC} flow v_q"]:
             l.command(c)
 

@@ -20,7 +20,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from conftest import DECKS, expect_error, gather, lmp, read_dump_sorted, run_lmp_cli
-from sphcast.cases import taylor_green
+from sphcast.verify.cases import taylor_green
 
 STRETCHED = DECKS / "in.stretched"
 

@@ -13,7 +13,7 @@ import pytest
 trimesh = pytest.importorskip("trimesh")
 
 import sphcast  # noqa: E402
-from sphcast import plate  # noqa: E402
+from sphcast.casting import plate  # noqa: E402
 from sphcast.cli import main as cli  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -156,7 +156,7 @@ def test_box_partial_fluid(tmp_path, capsys):
 
 def test_sites_on_the_surface():
     """A face through a row of lattice sites: those sites are wall, normal -face normal."""
-    from sphcast.mould import build_mould
+    from sphcast.casting.mould import build_mould
 
     def box(lo, hi):
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)

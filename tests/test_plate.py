@@ -18,8 +18,8 @@ import pytest
 
 from conftest import ROOT
 
-from sphcast import fill as fillmod
-from sphcast import plate
+from sphcast.casting import fill as fillmod
+from sphcast.casting import plate
 
 DX = 0.002
 Q = 1.6e-5
@@ -44,7 +44,7 @@ def sphcast_fill(out, *args, case=DECK, timeout=2400, check=True):
 @pytest.fixture(scope="module")
 def plate_run(tmp_path_factory):
     """The main job, the plate's case.toml (dumps every 0.02 s for the mound statistics),
-    on 2 ranks; ``s`` is sphcast.fill's plate analysis of its output, ``case`` the case
+    on 2 ranks; ``s`` is sphcast.casting.fill's plate analysis of its output, ``case`` the case
     path's own summary.json."""
     d = tmp_path_factory.mktemp("plate")
     text = (ROOT / "inputs" / "casting" / "plate" / "case.toml").read_text()
@@ -91,7 +91,7 @@ def test_nothing_leaks(plate_run):
     assert fill[-1, 2] == pytest.approx(fill[-1, 6], rel=1e-9)
     # never deeper than halfway to the second wall layer (dx outside the cavity's faces) in
     # any frame, and at most 2 at a time past the plane of the first layer's centres
-    # (sphcast.fill.depth_outside; the sprue's top is open up to 2 dx)
+    # (sphcast.casting.fill.depth_outside; the sprue's top is open up to 2 dx)
     assert s["frames"] >= 40
     assert s["max_depth_dx"] <= 1.0, s["max_depth_dx"]
     assert s["max_past_first_layer"] <= 2, s["max_past_first_layer"]
@@ -244,7 +244,7 @@ def test_head_pour_rate_mass_and_fill_time(head_run):
     empty plate, never rises, and is Q sqrt(1 - 0.04/Hb) = 0.70 Q when the plate is full;
     the deck's tend is the Python fill time + 0.1 s (the two formulas agree); the injected mass is rho0 times the integral of the logged rate within
     1 % and rho0 V at the end; nothing leaks; the cavity is full (97 % of its lattice
-    sites) within 5 % of the falling-head fill time, sphcast.plate.head_fill_time (2.67 s,
+    sites) within 5 % of the falling-head fill time, sphcast.casting.plate.head_fill_time (2.67 s,
     against V/Q = 2.25 s for the constant pour)."""
     out, s, fill = head_run
     assert s["pour"] == "head" and s["head"] == HB

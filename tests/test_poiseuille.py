@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sphcast.cases import POIS_F, POIS_L, POIS_UMAX, poiseuille, poiseuille_exact, poiseuille_metrics
+from sphcast.verify.cases import POIS_F, POIS_L, POIS_UMAX, poiseuille, poiseuille_exact, poiseuille_metrics
 
 
 @pytest.mark.parametrize("tend,tol", [(0.0225, 0.005), (0.1125, 0.01), (1.0, 0.02)])
@@ -45,7 +45,7 @@ def test_metric_of_the_exact_profile_is_zero():
 
 def test_shipped_sweep_scores_poiseuille():
     from conftest import ROOT
-    from sphcast.batch import load_sweep
+    from sphcast.sweep.batch import load_sweep
 
     name, _, cases = load_sweep(ROOT / "inputs" / "sweeps" / "poiseuille.toml")
     assert name == "poiseuille" and len(cases) == 27

@@ -429,7 +429,7 @@ def _lone_drop(extra: str):
         "boundary p f p",
         f"region box block 0 {20 * dx} {-3 * dx} {20 * dx} {-0.5 * dx} {0.5 * dx} units box",
         "create_box 2 box", f"lattice sq {dx} origin 0.5 0.5 0.0",
-        f"region wall block INF INF INF 0 INF INF units box",
+        "region wall block INF INF INF 0 INF INF units box",
         "create_atoms 2 region wall",
         f"create_atoms 1 single {10.5 * dx} {0.5 * dx} 0.0 units box",
         f"mass * {RHO0 * dx * dx}", "group fluid type 1", "group wall type 2",

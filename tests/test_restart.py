@@ -87,7 +87,7 @@ def test_restart_with_walls_continues_exactly(tmp_path):
     l.command(f"read_restart {rf}")
     # the deck passes c0 and h through ${...}, i.e. printed with %.15g: the same values here
     c0, h = f"{10 * 0.9 ** 0.5:.15g}", f"{1.2 * dx:.15g}"
-    for c in [f"pair_style sphcast kernel cubic diffusion none", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
+    for c in ["pair_style sphcast kernel cubic diffusion none", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
               f"neighbor {0.3 * dx} bin", "neigh_modify every 1 delay 0 check yes exclude group wall wall",
               "variable gmag equal \"(time<1.0)*0.5*(sin((time-0.5)*PI)+1.0) + (time>=1.0)\"",
               "fix grav water gravity v_gmag vector 0 -1 0",
@@ -110,7 +110,7 @@ def tank_tail(model):
     printed as it prints them (%.15g)."""
     dx = 0.9 / 12
     c0, h = f"{10 * 0.9 ** 0.5:.15g}", f"{1.2 * dx:.15g}"
-    return [f"pair_style sphcast kernel cubic diffusion none", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
+    return ["pair_style sphcast kernel cubic diffusion none", f"pair_coeff * * 1.0 {c0} 0.01 {h}",
             f"neighbor {0.3 * dx} bin",
             "neigh_modify every 1 delay 0 check yes exclude group wall wall",
             "variable gmag equal \"(time<1.0)*0.5*(sin((time-0.5)*PI)+1.0) + (time>=1.0)\"",
@@ -154,7 +154,7 @@ def test_restart_with_inlet_200_steps(tmp_path):
         "units si", "dimension 3", "atom_style sph", "boundary f f f", "atom_modify map array",
         "region box block -0.006 0.006 -0.006 0.006 -0.04 0.002", "create_box 1 box",
         f"mass 1 {1000.0 * dx**3!r}"]
-    tail = [f"pair_style sphcast kernel wendland diffusion none", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
+    tail = ["pair_style sphcast kernel wendland diffusion none", f"pair_coeff 1 1 1000.0 {c0} 1e-3 {h!r}",
             f"neighbor {0.3 * dx!r} bin", "neigh_modify every 1 delay 0 check yes",
             "fix grav metal gravity 9.81 vector 0 0 -1",
             "fix int metal sphcast/integrate dt/cfl 0.25",

@@ -18,7 +18,7 @@ import numpy as np
 
 from conftest import ROOT, gather, lmp
 
-from sphcast import fill as fillmod
+from sphcast.casting import fill as fillmod
 
 CASE = str(ROOT / "inputs" / "casting" / "plate" / "in.plate")   # the deck (the folder is its case.toml)
 COMMON = ["-var", "dx", "0.002", "-var", "rsteps", "70", "-var", "dump", "1",

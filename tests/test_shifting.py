@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import pytest
 
-from sphcast.cases import dambreak, taylor_green
+from sphcast.verify.cases import dambreak, taylor_green
 
 TG = dict(kernel="wendland", hfac=1.5, pb=0.0)
 

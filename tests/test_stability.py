@@ -1,6 +1,6 @@
-"""Stability suite at low resolution: the cases of ``sphcast.stability`` at
+"""Stability suite at low resolution: the cases of ``sphcast.verify.stability`` at
 ``--size ci`` (docs/stability.md has the full-size table), for sphcast and for the stock
-styles, each judged by ``sphcast.stability.judge`` from the diagnostics that
+styles, each judged by ``sphcast.verify.stability.judge`` from the diagnostics that
 inputs/stability/diag.lmp writes every 10 steps.
 
 Pass means: no LAMMPS error, no NaN or inf, no lost fluid particle, none inside a wall,
@@ -8,7 +8,7 @@ max |rho/rho0 - 1| < 3 %, KE + PE never above its start plus the inflow by 1 % o
 adaptive step above 0.1 of the acoustic step at rest, and the flow where it should be.
 
 Some setups do not meet every criterion at this resolution. KNOWN lists what each of them
-misses, as measured with ``python -m sphcast.stability --size ci``. Such a run fails its test
+misses, as measured with ``sphcast stability --size ci``. Such a run fails its test
 if it misses anything else, and also if it meets a criterion KNOWN says it misses (the entry
 must then be updated: the list cannot go stale); if it misses exactly what KNOWN says, it is
 an xfail. A run that is not in KNOWN must pass every criterion.
@@ -18,24 +18,15 @@ run that blows up (stock sph/taitwater with alpha = 0).
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
 
 import numpy as np
 import pytest
 
 from conftest import ROOT
 
-_SRC = ROOT / "scripts" / "sphcast" / "stability.py"
-if _SRC.exists():   # the source tree's module, not the copy an older install left behind
-    _spec = importlib.util.spec_from_file_location("sphcast.stability", _SRC)
-    stability = importlib.util.module_from_spec(_spec)
-    sys.modules["sphcast.stability"] = stability
-    _spec.loader.exec_module(stability)
-else:
-    from sphcast import stability
+from sphcast.verify import stability
 
 # (case, setup word) -> the criteria it misses at --size ci. Setup words: adami, paper,
 # stationary (sphcast with stock sph/stationary walls), stock, buffer (adami with the inlet's
@@ -301,8 +292,8 @@ def test_report_renders_the_json_alone_and_deterministically(tmp_path):
     assert "--work runs/a" in page
     # two runs: a table of them, oldest first, and the run of every row
     runs = page.split("## Runs")[1].split("\n## ")[0]
-    assert "| 1 | `python -m sphcast.stability --size full` | 2026-01-01 |" in runs
-    assert "| 2 | `python -m sphcast.stability --size full --setups guard --work runs/a` |" in runs
+    assert "| 1 | `sphcast stability --size full` | 2026-01-01 |" in runs
+    assert "| 2 | `sphcast stability --size full --setups guard --work runs/a` |" in runs
     assert "| sphcast, Adami wall | 1 | **no**: density off by 20.0 % (from t = 0.19 s)" in page
     assert f"| {stability.COMPLETE} | 2 | yes |" in page
     found = page.split("## Findings")[1].split("\n## ")[0]
@@ -321,18 +312,18 @@ def test_report_of_one_run_names_it_in_the_header():
     data["results"] = [r for r in data["results"] if r["made_by"]["date"] == "2026-01-02"]
     page = stability.render_report(data)
     assert "## Runs" not in page
-    assert ("Every row comes from one run: `python -m sphcast.stability --size full --setups "
+    assert ("Every row comes from one run: `sphcast stability --size full --setups "
             "guard --work runs/a` (2026-01-02" in page)
 
 
 def test_docs_page_is_the_rendering_of_its_json():
-    """docs/stability.md is what `python -m sphcast.stability --report` writes from
+    """docs/stability.md is what `sphcast stability --report` writes from
     docs/stability.json (rerun it after changing either, or the report's code)."""
     md, js = ROOT / "docs" / "stability.md", ROOT / "docs" / "stability.json"
     if not (md.exists() and js.exists()):
         pytest.skip("no docs/stability.md and .json")
     assert md.read_text() == stability.render_report(json.loads(js.read_text())), (
-        "docs/stability.md is stale: run python -m sphcast.stability --report")
+        "docs/stability.md is stale: run sphcast stability --report")
 
 
 def test_partial_rerun_keeps_the_other_rows_and_their_runs(tmp_path, monkeypatch):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import INPUTS, expect_error, lmp, read_dump_sorted, run_lmp_cli
-from sphcast.surface_check import drop, shape
+from sphcast.verify.surface_check import drop, shape
 
 DROP = INPUTS / "surface" / "in.drop"
 

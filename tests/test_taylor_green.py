@@ -8,7 +8,7 @@ printed.
 
 import pytest
 
-from sphcast.cases import taylor_green
+from sphcast.verify.cases import taylor_green
 
 SPHCAST = dict(kernel="wendland", hfac=1.5, pb=0.0, shiftA=6)
 

@@ -2,7 +2,7 @@
 the two-phase Neumann solution, Newton cooling into the mould with the exact interface
 area, the energy balance, pour temperature of the inlet's new particles, restart, two MPI
 ranks, and every error message. The analytic solutions and the runs are those of
-``python -m sphcast.thermal_check`` (the cases on inputs/thermal/in.bar)."""
+``sphcast thermal-check`` (the cases on inputs/thermal/in.bar)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 
 from conftest import DECKS, INPUTS, expect_error, gather, lmp, read_dump_sorted, run_lmp_cli
 
-from sphcast import thermal_check as tc
+from sphcast.verify import thermal_check as tc
 
 BAR = INPUTS / "thermal" / "in.bar"
 

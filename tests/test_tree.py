@@ -75,7 +75,7 @@ def test_no_tracked_file_names_a_path_outside_the_repository():
 
 
 def test_reference_data_ships_with_the_package():
-    from sphcast.cases import martin_moyce_front, reference_file
+    from sphcast.verify.cases import martin_moyce_front, reference_file
 
     front = martin_moyce_front()
     height = martin_moyce_front("height")

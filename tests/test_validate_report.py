@@ -1,8 +1,8 @@
-"""docs/validation.md is rendered whole from docs/validation.json (sphcast.validate_report):
+"""docs/validation.md is rendered whole from docs/validation.json (sphcast.verify.validate_report):
 the committed page is exactly what the shipped json renders to, and rendering is
 deterministic. Runs no simulation.
 
-After a change to the json or the renderer: ``python -m sphcast.validate --report``.
+After a change to the json or the renderer: ``sphcast validate --report``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from sphcast import validate_report
+from sphcast.verify import validate_report
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -34,7 +34,7 @@ def test_render_is_deterministic_and_leaves_the_json_alone():
 def test_committed_page_is_the_render_of_the_shipped_json():
     page = (DOCS / "validation.md").read_text()
     assert validate_report.render(shipped()) == page, (
-        "docs/validation.md differs from its render: run python -m sphcast.validate --report")
+        "docs/validation.md differs from its render: run sphcast validate --report")
 
 
 def test_every_case_and_its_command_are_on_the_page():
@@ -45,7 +45,7 @@ def test_every_case_and_its_command_are_on_the_page():
             assert f"| {name} |" in page
             cmd, date = validate_report._made_by(res, key)
             assert cmd and date and f"`{cmd}`" in page
-    # the refine block stays where sphcast.refine --write looks for it
+    # the refine block stays where sphcast.verify.refine --write looks for it
     assert page.count(validate_report.REFINE_START) == page.count(validate_report.REFINE_END) == 1
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from conftest import INPUTS, gather, lmp, read_dump_sorted, run_lmp_cli
-from sphcast.cases import hydrostatic
+from conftest import INPUTS, lmp, read_dump_sorted, run_lmp_cli
+from sphcast.verify.cases import hydrostatic
 
 HYDRO = INPUTS / "hydrostatic" / "in.hydrostatic"
 

@@ -79,7 +79,7 @@ def test_kgc_bad_value():
 def test_hydrostatic_tank_with_wall_kgc():
     """Adami's tank (2D, dx = H/30, to t = 3) with the fit: the same acceptance as Shepard's
     wall (measured: rms 0.84 % against 0.85 % with kgc no, max speed 0.07 % of sqrt(gH))."""
-    from sphcast.cases import hydrostatic
+    from sphcast.verify.cases import hydrostatic
     r = hydrostatic("adami", dim=2, ndx=30, tend=3.0, wallkgc="yes")
     assert r["rms_p"] < 0.02
     assert r["vmax"] < 0.01

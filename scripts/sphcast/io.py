@@ -2,6 +2,8 @@
 
 ``write_atomic``: a file written whole or not at all.
 
+``find_input``: a file of the shipped ``inputs/`` (decks, sweeps, cases).
+
 ``public_path`` / ``public_argv``: what a report or a committed file may say of a path. A
 report names the command that made it; an absolute path of the machine that ran it means
 nothing on another one, so paths inside the working folder are written relative to it and
@@ -34,6 +36,21 @@ def write_atomic(path: Path | str, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+_PKG = Path(__file__).resolve().parent       # the package (installed: inputs/ inside it)
+_TREE = _PKG.parents[1]                        # the source tree, when run from it
+
+
+def find_input(name: str) -> Path:
+    """``inputs/NAME``: from the working folder's inputs/, the source tree's, or the copy
+    installed with the package, the first that has it."""
+    for base in (Path.cwd() / "inputs", _TREE / "inputs", _PKG / "inputs"):
+        p = base / name
+        if p.exists():
+            return p
+    raise FileNotFoundError(f"inputs/{name} not found (in the working folder, the source tree "
+                            "or the installed package)")
 
 
 def public_path(p: str | os.PathLike) -> str:

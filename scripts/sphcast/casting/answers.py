@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fill import frame_times, read_arrival, read_fill, read_frames
+from .fill import frame_times, read_arrival, read_fill, read_frames
 from ..io import loop_time, write_atomic
 
 #: The fill-sequence instants: fractions of the casting filled.

@@ -258,7 +258,7 @@ def opening_box(geo: Geometry) -> list:
 
 def write_mould_files(geo: Geometry, out: Path) -> None:
     """data.mould, cavity.region and casting.region in ``out``."""
-    from ..mould import REGION_PAD_DEFAULT, write_box_region, write_data
+    from .mould import REGION_PAD_DEFAULT, write_box_region, write_data
 
     write_data(out / "data.mould", geo.mould, rho0=geo.case.metal["density"],
                source=geo.case.stl.name)

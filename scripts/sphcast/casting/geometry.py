@@ -1,5 +1,5 @@
 """The mould of a case in the simulation's frame: the STL in metres (units, transform), its
-particles (``sphcast.mould``), the casting's lattice cells, and the checks a case must pass
+particles (``sphcast.casting.mould``), the casting's lattice cells, and the checks a case must pass
 before it runs (size against units and dx, the inlet on the surface pointing in, the casting
 inside the mould, at least 3 particles across every section).
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mould import Mould, MouldError, build_mould, load_cavity, merge_boxes
+from .mould import Mould, MouldError, build_mould, load_cavity, merge_boxes
 from .case import G, Case, CaseError
 
 #: Largest mould extent in particle spacings a case may have (and smallest).

@@ -94,27 +94,29 @@ def mpirun() -> str:
         raise CaseError(f"[run] np: more than one rank needs mpirun: {e}") from None
 
 
-def run_deck(out: Path, nranks: int, progress: bool = True, variables=None,
-             append: bool = False) -> int:
-    """Run ``out/in.casting`` under lmp (mpirun -np N when N > 1); the thermo lines drive a
-    tqdm progress bar. Returns LAMMPS' exit status."""
+def run_lammps(deck: Path, out: Path, variables: dict, launcher: list[str] | None = None,
+               progress: bool = True, append: bool = False) -> int:
+    """Run a deck under lmp (``launcher``, e.g. ``[mpirun, -np, N]``, in front), its screen
+    copied to ``out/screen.txt`` (appended to when ``append``: a resumed run), and its log
+    to ``out/log.lammps`` (none when ``append``: a resumed run logs only from the deck's own
+    'log ... append', which keeps the log of the run it continues). The thermo lines drive a
+    tqdm bar: the simulated time against the deck's 'sphcast fill: tend T' line, or the
+    casting's fill against 'sphcast fill: full F'; ERROR lines are shown. Returns LAMMPS'
+    exit status. The one runner of ``sphcast fill``, for case files and for decks."""
     from tqdm import tqdm
 
     from .. import lmp_command, lmp_env
 
-    deck = out / "in.casting"
     log = "none" if append else str(out / "log.lammps")
-    cmd = lmp_command() + ["-in", str(deck), "-log", log, "-nocite"]
+    cmd = list(launcher or []) + lmp_command() + ["-in", str(deck), "-log", log, "-nocite"]
     for k, v in (variables or {}).items():
         cmd += ["-var", k, str(v)]
-    if nranks > 1:
-        cmd = [mpirun(), "-np", str(nranks)] + cmd
     env = lmp_env()
     env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
     bar = tqdm(total=1000, unit="‰", disable=not progress, file=sys.stderr,
                bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}")
     target = None           # ("time", tend) or ("full", fraction)
-    cols = None
+    cols = fcol = None
     with open(out / "screen.txt", "a" if append else "w") as screen:
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True, env=env, bufsize=1)
@@ -130,15 +132,19 @@ def run_deck(out: Path, nranks: int, progress: bool = True, variables=None,
                     target = ("time", float(w[-1]))      # "full at T s, tend T2"
                 elif w and w[0] == "Step" and "Time" in w:
                     cols = {name: k for k, name in enumerate(w)}
+                    # the casting's fill (case files), else the whole cavity's (decks)
+                    fcol = next((cols[c] for c in ("v_cfill", "v_fill", "c_fill[1]")
+                                 if c in cols), None)
                 elif cols and len(w) == len(cols) and w[0].isdigit() and target:
                     try:
                         t = float(w[cols["Time"]])
-                        cf = float(w[cols["v_cfill"]])
+                        cf = float(w[fcol]) if fcol is not None else float("nan")
                     except (ValueError, KeyError):
                         continue
                     frac = t / target[1] if target[0] == "time" else cf / target[1]
-                    bar.n = int(1000 * min(max(frac, 0.0), 1.0))
-                    bar.set_postfix_str(f"t {t:.3f} s, casting {100 * cf:.1f} % full")
+                    if frac == frac:
+                        bar.n = int(1000 * min(max(frac, 0.0), 1.0))
+                    bar.set_postfix_str(f"t {t:.3f} s, {100 * cf:.1f} % full")
                 elif line.startswith("ERROR"):
                     tqdm.write(line.rstrip(), file=sys.stderr)
             rc = proc.wait()
@@ -161,7 +167,7 @@ def run_with(case: Case, out: Path, nranks: int | None = None, progress: bool = 
              resume: bool = False, pictures: bool = True, command: str | None = None) -> dict:
     """Prepare (or resume), run and analyse a case; returns the summary. CaseError for a
     mistake in the case or a failed run (the folder then says why in status.json)."""
-    from ..fill import FillError, newest_restart
+    from .fill import FillError, newest_restart
 
     out = Path(out).resolve()
     np_ = nranks or case.np
@@ -189,7 +195,9 @@ def run_with(case: Case, out: Path, nranks: int | None = None, progress: bool = 
     set_status(out, "running", ranks=np_, started=time.strftime("%Y-%m-%dT%H:%M:%S"))
     t0 = time.perf_counter()
     try:
-        rc = run_deck(out, np_, progress=progress, variables=variables, append=resume)
+        rc = run_lammps(out / "in.casting", out, variables or {},
+                        [mpirun(), "-np", str(np_)] if np_ > 1 else None,
+                        progress=progress, append=resume)
     except KeyboardInterrupt:
         set_status(out, "interrupted", wall_s=before + time.perf_counter() - t0,
                    reason="interrupted by the user; sphcast fill --resume continues it")
@@ -220,7 +228,7 @@ def _mm(dx: float) -> str:
 
 
 def main_case(args) -> int:
-    """``sphcast fill CASE.toml`` (args from sphcast.fill's parser)."""
+    """``sphcast fill CASE.toml`` (args from sphcast.casting.fill's parser)."""
     import dataclasses
 
     from ..io import public_path

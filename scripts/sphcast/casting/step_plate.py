@@ -54,7 +54,7 @@ without overlapping, so the cavity volume is their sum (:func:`cavity_volume`). 
 boolean union (trimesh with the manifold3d engine) each part is grown by ``OVERLAP_MM`` into
 one neighbour whose face contains the touching face, so that the growth lies inside the
 neighbour and the booleans never work on faces that only touch (the approach of
-:mod:`sphcast.plate`). The union is made in mm, where every coordinate is an exact small
+:mod:`sphcast.casting.plate`). The union is made in mm, where every coordinate is an exact small
 integer, and then scaled to metres, so the mesh's volume is the sum of the parts to rounding.
 See ``inputs/casting/step_plate/README.md``.
 """
@@ -65,7 +65,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plate import Box    # an axis-aligned box in mm: name, lo, hi
+from .plate import Box    # an axis-aligned box in mm: name, lo, hi
 
 #: Named dimensions in mm.
 DEFAULTS: dict[str, float] = {

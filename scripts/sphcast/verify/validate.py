@@ -1,8 +1,8 @@
 """Validation runs at finer resolution than CI; writes docs/validation.json, its figures and
-docs/validation.md (the page rendered whole from the json by ``sphcast.validate_report``).
+docs/validation.md (the page rendered whole from the json by ``sphcast.verify.validate_report``).
 
-    python -m sphcast.validate [--dambreak 20,40,80] [--skip CASES] [--out docs]
-    python -m sphcast.validate --report      # the page again from the json; runs nothing
+    sphcast validate [--dambreak 20,40,80] [--skip CASES] [--out docs]
+    sphcast validate --report      # the page again from the json; runs nothing
 
 Cases: Taylor-Green vortex (100 x 100, sphcast with and without shifting, stock at two
 supports), hydrostatic tank (2D, dx = H/45, both wall models, pressure profiles), Martin &
@@ -25,7 +25,7 @@ import numpy as np
 from . import validate_report
 from .cases import (POIS_L, POIS_UMAX, dambreak, hydrostatic, martin_moyce_front, poiseuille,
                     poiseuille_exact, taylor_green)
-from .io import public_argv
+from ..io import public_argv
 
 
 def main(argv=None) -> int:
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
     if old.exists():
         results = json.loads(old.read_text())
     results.pop("date", None)            # the dates are per case, in "provenance"
-    made = {"command": " ".join(["python -m sphcast.validate", *public_argv(args)]),
+    made = {"command": " ".join(["sphcast validate", *public_argv(args)]),
             "date": time.strftime("%Y-%m-%d")}
     prov = results.setdefault("provenance", {})
 

@@ -1,8 +1,8 @@
 """Stability suite: hard cases for sphcast and for LAMMPS' stock SPH styles.
 
-    python -m sphcast.stability [--size full|ci] [--cases A,B] [--setups A,B] [--force]
+    sphcast stability [--size full|ci] [--cases A,B] [--setups A,B] [--force]
                                 [--work results/stability] [--out docs] [--timeout S] [--list]
-    python -m sphcast.stability --report      # rewrite docs/stability.md from docs/stability.json
+    sphcast stability --report      # rewrite docs/stability.md from docs/stability.json
 
 Each case is a shipped deck run under the wheel's ``lmp`` (``mpirun -np 2`` for the MPI
 case) with ``-var diag inputs/stability/diag.lmp``, which writes one row of diagnostics
@@ -50,15 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .bench import find_deck as _find_deck
-
-_TREE = Path(__file__).resolve().parents[2] / "inputs"   # the source tree, when run from it
-
-
-def find_deck(name: str) -> Path:
-    """inputs/NAME of the source tree this module is in, else where sphcast.bench finds it."""
-    p = _TREE / name
-    return p if p.exists() else _find_deck(name)
+from ..io import find_input as find_deck
 
 # pass thresholds
 RHO_TOL = 0.03          # max |rho/rho0 - 1|
@@ -434,13 +426,13 @@ def judge(rows: np.ndarray, *, g: float, lref: float, adaptive: bool, finished: 
 
 
 def _mpirun() -> str:
-    from . import mpirun
+    from .. import mpirun
 
     return mpirun()
 
 
 def command(case: Case, setup: Setup, size: str, diagevery: int = 10) -> list[str]:
-    from . import lmp_command
+    from .. import lmp_command
 
     cmd = lmp_command() + ["-in", str(find_deck(setup.deck)), "-nocite", "-log", "log.lammps",
                            "-screen", "none"]
@@ -513,7 +505,7 @@ def _plugin_file() -> Path | None:
 def run_env() -> dict:
     """lmp's environment; from a source tree without a built plugin (PYTHONPATH=scripts),
     the installed package's plugin."""
-    from . import lmp_env, plugin_path
+    from .. import lmp_env, plugin_path
 
     env = lmp_env()
     if not Path(plugin_path()).exists():
@@ -621,7 +613,7 @@ def _f(x, fmt="{:.3f}"):
 # --------------------------------------------------------------------------- the report
 # docs/stability.md is a function of docs/stability.json alone (render_report): the tables,
 # the findings and the provenance of every row come from the data, the descriptions from
-# CASE_ABOUT and SETUP_ABOUT. `python -m sphcast.stability --report` rewrites it.
+# CASE_ABOUT and SETUP_ABOUT. `sphcast stability --report` rewrites it.
 
 #: the criteria of judge() as the report names them
 KIND = {"run": "run failed", "nan": "NaN/inf", "lost": "particles lost", "inside": "inside a wall",
@@ -804,15 +796,15 @@ def render_report(data: dict) -> str:
 
     def cmd(made: dict) -> str:
         argv = made.get("argv")
-        return ("`" + _public(" ".join(["python -m sphcast.stability", shlex.join(argv)])).rstrip()
+        return ("`" + _public(" ".join(["sphcast stability", shlex.join(argv)])).rstrip()
                 + "`" if argv is not None else "not recorded")
 
     L = ["# Stability", "",
-         "This page is written whole by `python -m sphcast.stability --report` (or `sphcast "
+         "This page is written whole by `sphcast stability --report` (or `sphcast "
          "stability --report`) from `docs/stability.json`, without running anything; a run "
-         "of the suite (`python -m sphcast.stability`, the options in its `--help`) updates "
+         "of the suite (`sphcast stability`, the options in its `--help`) updates "
          "the rows it makes in that file and rewrites both. The descriptions of the cases and "
-         "setups are fixed text of `sphcast.stability` (CASE_ABOUT, SETUP_ABOUT); everything "
+         "setups are fixed text of `sphcast.verify.stability` (CASE_ABOUT, SETUP_ABOUT); everything "
          "else comes from the data. CI runs the same cases at lower resolution in "
          "`tests/test_stability.py` (`--size ci`).", ""]
     if several:
@@ -834,7 +826,7 @@ def render_report(data: dict) -> str:
           "stock runs at a fixed step), and, where the case measures it, the flow gets where "
           "it should. The diagnostics are written every 10 steps by "
           "`inputs/stability/diag.lmp` (`-var diag`), which every deck of the suite includes "
-          "before its run; `sphcast.stability.judge` reads them. The suite runs one case at a "
+          "before its run; `sphcast.verify.stability.judge` reads them. The suite runs one case at a "
           "time.", "",
           "## Which setups survive which case", "",
           "| setup | " + " | ".join(by) + " |", "|---|" + "---|" * len(by)]
@@ -851,7 +843,7 @@ def render_report(data: dict) -> str:
           "is in the case's table). 'n/a': the case has no such setup. In jet and inlet the "
           "setups with reinit have the inlet buffer too (their labels in the cases' tables).",
           "", "## Findings", "",
-          "Computed from the rows at each rendering (`sphcast.stability.findings`).", ""]
+          "Computed from the rows at each rendering (`sphcast.verify.stability.findings`).", ""]
     L += findings(results)
     L += ["", "## Setups", ""]
     for col in cols:
@@ -902,7 +894,7 @@ def render_report(data: dict) -> str:
 
 
 def write_report(data: dict, path: Path | str) -> None:
-    from .io import write_atomic
+    from ..io import write_atomic
 
     write_atomic(path, render_report(data))
 
@@ -921,12 +913,12 @@ def sweep_toml(runs: list[tuple[Case, Setup]], size: str, argv: list[str]) -> st
     this module does. Runs of cases on more than one rank are left out (a sweep's cases all
     run on --np ranks)."""
     L = ["# The stability suite as a sweep for `sphcast batch` (docs/stability.md): one group",
-         "# per case and setup, each scored by metric stability:CASE (sphcast.stability.judge;",
+         "# per case and setup, each scored by metric stability:CASE (sphcast.verify.stability.judge;",
          "# ref_error = max |rho/rho0 - 1|, 'survived' the verdict). Written by",
-         "#     python -m sphcast.stability " + shlex.join(argv),
+         "#     sphcast stability " + shlex.join(argv),
          f"# Size {size}. Run: sphcast batch THIS_FILE (results/<name>/summary.csv).",
          f'name = "stability_{size}"',
-         f'description = "stability suite at size {size}, as sphcast.stability runs it"', ""]
+         f'description = "stability suite at size {size}, as sphcast.verify.stability runs it"', ""]
     left = []
     for c, st in runs:
         if c.np > 1:
@@ -940,16 +932,16 @@ def sweep_toml(runs: list[tuple[Case, Setup]], size: str, argv: list[str]) -> st
     if left:
         L.insert(5, "# Left out (they need more than one rank per case): "
                     + ", ".join(dict.fromkeys(left)) + "; run them with "
-                    "`python -m sphcast.stability --cases NAME`.")
+                    "`sphcast stability --cases NAME`.")
     return "\n".join(L)
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .io import public_argv
+    from ..io import public_argv
 
     argv = list(sys.argv[1:] if argv is None else argv)
     shown = public_argv(argv)   # what the report says of the command line
-    ap = argparse.ArgumentParser(prog="python -m sphcast.stability", description=__doc__,
+    ap = argparse.ArgumentParser(prog="sphcast stability", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", default="full", choices=["full", "ci"])
     ap.add_argument("--cases", default="", help="comma list of case names (default: all)")

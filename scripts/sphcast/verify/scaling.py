@@ -34,7 +34,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .bench import find_deck
+from ..io import find_input as find_deck
 
 DECK = find_deck("casting/plate/in.plate")
 STL = find_deck("casting/plate/plate.stl")

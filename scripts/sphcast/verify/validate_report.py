@@ -5,7 +5,7 @@
 numbers in the json, so the page says what the data says and nothing else. Rendering is a
 pure function of the json: the same json gives the same page, byte for byte.
 
-    python -m sphcast.validate --report      # the page again from docs/validation.json
+    sphcast validate --report      # the page again from docs/validation.json
 """
 
 from __future__ import annotations
@@ -69,19 +69,19 @@ def _made_by(res: dict, key: str) -> tuple[str, str]:
     cmd, date = p.get("command", ""), p.get("date", "")
     if key == "dambreak_refine":
         rows = res.get(key, [])
-        cmd = cmd or "python -m sphcast.refine --ndx %s --write docs/validation.md" % ",".join(
+        cmd = cmd or "sphcast refine --ndx %s --write docs/validation.md" % ",".join(
             str(r["ndx"]) for r in rows)
         days = sorted({str(r.get("date", ""))[:10] for r in rows} - {""})
         if days:
             date = days[0] if len(days) == 1 else f"{days[0]} to {days[-1]}"
-    return cmd or "python -m sphcast.validate", date or res.get("date", "")
+    return cmd or "sphcast validate", date or res.get("date", "")
 
 
 def header(res: dict) -> list[str]:
     L = ["# Validation", "",
-         "This page is written whole by `python -m sphcast.validate` (`sphcast validate`) from",
-         "`docs/validation.json`; `python -m sphcast.validate --report` writes it again from the",
-         "json without running anything (`scripts/sphcast/validate_report.py` renders it: edit",
+         "This page is written whole by `sphcast validate` (`sphcast validate`) from",
+         "`docs/validation.json`; `sphcast validate --report` writes it again from the",
+         "json without running anything (`scripts/sphcast/verify/validate_report.py` renders it: edit",
          "that, not the page). Each case runs in-process on 1 MPI rank; CI runs the same cases at",
          "lower resolution in `tests/`. The data was made by:", "",
          "| data | command | date |", "|---|---|---|"]
@@ -93,7 +93,7 @@ def header(res: dict) -> list[str]:
         m = r["made_by"]
         L.append(f"| {CASES[r['case']]}, a/dx = {r['ndx']} row ({r['setup']}) | `{m['command']}` "
                  f"| {m.get('date', '')} |")
-    L += ["", "`python -m sphcast.refine --write docs/validation.md` writes its scores into the json",
+    L += ["", "`sphcast refine --write docs/validation.md` writes its scores into the json",
           "(key `dambreak_refine`) and its table between the `refine-table` markers below; `--report`",
           "then renders the rest of the page from them. Wall times are single runs on the machine",
           "that made the data.", ""]
@@ -224,7 +224,7 @@ def dambreak(res: dict) -> list[str]:
 
 
 def refine_table(rows: list[dict], cmd: str) -> list[str]:
-    """The block that ``python -m sphcast.refine --write`` puts between the markers."""
+    """The block that ``sphcast refine --write`` puts between the markers."""
     from .refine import table
 
     return [REFINE_START, table(rows), "", f"Command: `{cmd}`", REFINE_END]
@@ -234,7 +234,7 @@ def dambreak_refine(res: dict) -> list[str]:
     rows = sorted(res["dambreak_refine"], key=lambda r: r["ndx"])
     cmd, _ = _made_by(res, "dambreak_refine")
     L = ["### The dam-break front under refinement", "",
-         "`python -m sphcast.refine` runs the deck's defaults (Adami wall, `tension yes`) at each",
+         "`sphcast refine` runs the deck's defaults (Adami wall, `tension yes`) at each",
          "a/dx and judges the front against Martin & Moyce three ways (their reference allows",
          "aligning a simulation's clock as they did or comparing the slope of Z(T)):", "",
          "- **best-fit clock** (the judged measure): the one clock shift that minimises the",

@@ -1,6 +1,6 @@
 """Surface tension check (fix sphcast/surface): a 2D square drop relaxes to a circle.
 
-    python -m sphcast.surface_check [--ndx 20 40] [--out docs/figures/surface_drop.png]
+    sphcast surface-check [--ndx 20 40] [--out docs/figures/surface_drop.png]
 
 runs inputs/surface/in.drop (no gravity, laminar viscosity, sigma = 1 N/m, side L = 1 mm) at
 each resolution, prints the shape metric and the Laplace-pressure error, and draws the drop
@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import lammps as make_lammps
-from .bench import find_deck
+from .. import lammps as make_lammps
+from ..io import find_input as find_deck
 
 DECK = "surface/in.drop"
 L = 1.0e-3       # the deck's square side (m)
@@ -169,7 +169,7 @@ def main(argv=None) -> int:
     ax.legend(fontsize=8, loc="lower right")
     extra = "" if a.diff == "none" else f", diffusion {a.diff}"
     fig.suptitle(f"fix sphcast/surface: 2D square drop, sigma = 1 N/m, L = 1 mm{extra} "
-                 "(python -m sphcast.surface_check)", fontsize=10)
+                 "(sphcast surface-check)", fontsize=10)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from . import lammps as make_lammps
-from .bench import find_deck
+from .. import lammps as make_lammps
+from ..io import find_input as find_deck
 
 
 def lmp_args(**vars) -> list[str]:

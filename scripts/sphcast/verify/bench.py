@@ -7,7 +7,7 @@ noise hits both alike, and reports the median Pair time per pair (pairs inside t
 counted once) and per particle-step. It writes the page's title and first section, up to the
 line ``<!-- more -->``, and keeps everything after that line.
 
-    python -m sphcast.bench [--n 46] [--repeat 5] [--steps 20] [--out docs/performance.md]
+    sphcast bench [--n 46] [--repeat 5] [--steps 20] [--out docs/performance.md]
 
 The other modes each write one named section, between ``<!-- NAME -->`` and
 ``<!-- /NAME -->`` (replaced in place, or added at the page's end the first time):
@@ -25,7 +25,7 @@ The other modes each write one named section, between ``<!-- NAME -->`` and
 * ``--fills DIR,...`` (section ``fills``): cost per particle-step and memory of finished
   ``sphcast fill`` folders, from their logs (nothing is run).
 
-    python -m sphcast.bench --effects --builds full=DIR,base-only=DIR2 [--n 40]
+    sphcast bench --effects --builds full=DIR,base-only=DIR2 [--n 40]
 """
 
 from __future__ import annotations
@@ -44,19 +44,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import lammps as make_lammps
-from .io import loop_time, public_path
+from .. import lammps as make_lammps
+from ..io import find_input as find_deck, loop_time, public_path
 
-ROOT = Path(__file__).resolve().parents[2]  # the source tree when run from it
-
-
-def find_deck(name: str) -> Path:
-    """A deck under inputs/ of the source tree (or the current folder's inputs/)."""
-    for base in (Path.cwd() / "inputs", ROOT / "inputs", Path(__file__).resolve().parent / "inputs"):
-        p = base / name
-        if p.exists():
-            return p
-    raise FileNotFoundError(f"inputs/{name} not found (run from the sphcast source tree)")
 
 
 def _pair_time(logfile: str) -> float:
@@ -132,7 +122,7 @@ def run_cli(plugin_dir: str, n: int, steps: int, popts: str, shiftA: float, tmp:
             tag: str) -> tuple[float, float]:
     """One run of in.bench_block with walls under the lmp binary and the plugin of
     ``plugin_dir`` (``timer full``); returns the Pair (wall, CPU) time (s)."""
-    from . import lmp_command, lmp_env
+    from .. import lmp_command, lmp_env
 
     log = os.path.join(tmp, f"log.{tag}")
     wrapper = os.path.join(tmp, "in.timer_full")
@@ -160,7 +150,7 @@ PAGE_INTRO = [
     "# Performance",
     "",
     "Every section of this page is written by the command named at its top, with the date of",
-    "its measurement: `python -m sphcast.bench` writes this first section, and its modes",
+    "its measurement: `sphcast bench` writes this first section, and its modes",
     "(`--effects`, `--casting`, `--scaling`, `--fills`) each write a section of their own.",
     "Rerunning one mode replaces its section and keeps the others.",
     "",
@@ -266,7 +256,7 @@ def effects(a) -> int:
         med = statistics.median(ts)
         rows.append((bname, lab, med, med / (a.steps * npairs) * 1e9, med / base, min(ts),
                      max(ts), statistics.median(walls[(lab, bname)])))
-    cmd = "python -m sphcast.bench --effects"
+    cmd = "sphcast bench --effects"
     if a.builds:    # build folders are this machine's: the command names them by placeholder
         cmd += " --builds " + ",".join(f"{b}=DIR{k + 1}" for k, (b, _) in enumerate(builds))
     cmd += f" --n {a.n} --repeat {a.repeat} --steps {a.steps}"
@@ -379,7 +369,7 @@ def casting(a) -> int:
                                     str(out), "--np", str(a.np), "--quiet"], env=env,
                                    capture_output=True, text=True)
                 if p.returncode:
-                    raise SystemExit(f"sphcast.bench --casting: {kind} run failed:\n"
+                    raise SystemExit(f"sphcast.verify.bench --casting: {kind} run failed:\n"
                                      + p.stderr[-2000:])
                 wall = time.perf_counter() - t0
                 res[kind].append((wall, loop_time(out / "log.lammps")))
@@ -388,7 +378,7 @@ def casting(a) -> int:
     med = {k: (statistics.median(w for w, _ in v), statistics.median(l for _, l in v))
            for k, v in res.items()}
     ratio = (med["case"][0] / med["deck"][0], med["case"][1] / med["deck"][1])
-    cmd = f"python -m sphcast.bench --casting --tend {a.tend} --repeat {a.repeat} --np {a.np}"
+    cmd = f"sphcast bench --casting --tend {a.tend} --repeat {a.repeat} --np {a.np}"
     write_section(Path(a.out), "casting",
                   casting_lines(cmd + out_option(a), time.strftime("%Y-%m-%d"), machine(),
                                 a.tend, a.np, a.repeat, med["deck"], med["case"], ratio))
@@ -442,7 +432,7 @@ def scaling(a) -> int:
              med[("sphcast", n)] / med[("stock", n)]) for n in sizes]
     spread = {st: max(med[(st, n)] for n in sizes) / min(med[(st, n)] for n in sizes)
               for st in ("stock", "sphcast")}
-    cmd = (f"python -m sphcast.bench --scaling --sizes {a.sizes} --repeat {a.repeat} "
+    cmd = (f"sphcast bench --scaling --sizes {a.sizes} --repeat {a.repeat} "
            f"--steps {a.steps}")
     if a.hfac != 1.2:
         cmd += f" --hfac {a.hfac}"
@@ -476,13 +466,13 @@ def fills(a) -> int:
     LAMMPS logs: the Atoms column integrated over the steps, the Loop times, the ranks. A
     case folder's status.json gives dx and the wall particles; a deck's folder, its
     summary.json and the log's 'atoms in group wall'."""
-    from .io import read_thermo
+    from ..io import read_thermo
 
     rows = []
     for d in [Path(x) for x in a.fills.split(",")]:
         log = d / "log.lammps"
         if not log.exists():
-            raise SystemExit(f"sphcast.bench --fills: {d} has no log.lammps")
+            raise SystemExit(f"sphcast.verify.bench --fills: {d} has no log.lammps")
         text = log.read_text(errors="replace")
         info = {}
         for f in ("summary.json", "status.json"):
@@ -507,7 +497,7 @@ def fills(a) -> int:
                 steps = max(steps, int(r[-1][i]))
                 natoms = int(r[-1][j])
         if not ps:
-            raise SystemExit(f"sphcast.bench --fills: {log} has no thermo with Step and Atoms")
+            raise SystemExit(f"sphcast.verify.bench --fills: {log} has no thermo with Step and Atoms")
         m = re.findall(r"Loop time of [0-9.eE+-]+ on (\d+) procs", text)
         ranks = int(m[-1]) if m else 1
         rss = None
@@ -517,7 +507,7 @@ def fills(a) -> int:
             rss = int(mm.group(1)) * 1024 if mm else None
         rows.append((info.get("dx"), natoms, steps, loop_time(log), ranks, ps, mps, rss,
                      public_path(d)))
-    cmd = "python -m sphcast.bench --fills " + ",".join(r[-1] for r in rows) + out_option(a)
+    cmd = "sphcast bench --fills " + ",".join(r[-1] for r in rows) + out_option(a)
     write_section(Path(a.out), "fills", fills_lines(cmd, time.strftime("%Y-%m-%d"), machine(),
                                                     rows))
     return 0
@@ -637,7 +627,7 @@ def main(argv=None) -> int:
         med = statistics.median(ts)
         rows.append((style, med, med / (a.steps * npairs) * 1e9, med / (a.steps * natoms) * 1e9,
                      med / med_stock))
-    cmd = (f"python -m sphcast.bench --n {a.n} --repeat {a.repeat} --steps {a.steps} "
+    cmd = (f"sphcast bench --n {a.n} --repeat {a.repeat} --steps {a.steps} "
            f"--hfac {a.hfac} --kernels {a.kernels}" + out_option(a))
     lines = pair_lines(cmd, time.strftime("%Y-%m-%d"),
                        f"{machine()}, Python {platform.python_version()}", natoms, npairs,

@@ -21,9 +21,7 @@ import json
 import math
 import os
 import re
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +44,7 @@ def find_deck(case: str | Path) -> Path:
     folder not found from the working directory is looked up in the installed inputs."""
     p = Path(case)
     if not p.exists():
-        from . import _HERE  # the package folder; inputs/ is installed beside it
+        from .. import _HERE  # the package folder; inputs/ is installed beside it
 
         alt = _HERE / p if not p.is_absolute() else p
         if not alt.exists() and p.parts and p.parts[0] == "inputs":
@@ -73,47 +71,10 @@ def deck_index_vars(deck: Path) -> dict[str, str]:
     return out
 
 
-class Progress:
-    """A one-line progress bar on stderr (a line per 10 % when stderr is not a terminal)."""
-
-    def __init__(self, stream=None, width: int = 30):
-        self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.width = width
-        self.t0 = time.monotonic()
-        self.last_decile = -1
-
-    def update(self, frac: float, text: str) -> None:
-        frac = min(max(frac, 0.0), 1.0)
-        el = time.monotonic() - self.t0
-        eta = el * (1.0 - frac) / frac if frac > 1e-3 else float("nan")
-        eta_s = "--:--" if not math.isfinite(eta) else _clock(eta)
-        n = int(round(frac * self.width))
-        line = (f"[{'#' * n}{'.' * (self.width - n)}] {100 * frac:5.1f}%  {text}  "
-                f"elapsed {_clock(el)}  ETA {eta_s}")
-        if self.tty:
-            self.stream.write("\r" + line + "\033[K")
-            self.stream.flush()
-        elif int(frac * 10) > self.last_decile:
-            self.last_decile = int(frac * 10)
-            self.stream.write(line + "\n")
-            self.stream.flush()
-
-    def done(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-def _clock(s: float) -> str:
-    s = int(round(s))
-    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
-
-
 def restart_step(path: Path) -> int:
     """The time step a LAMMPS restart file was written at (read by LAMMPS); -1 when LAMMPS
     cannot read the file (e.g. cut short by the interruption)."""
-    from . import lammps as make_lammps
+    from .. import lammps as make_lammps
 
     l = make_lammps()
     try:
@@ -141,10 +102,8 @@ def newest_restart(out: Path) -> tuple[int, Path]:
 
 def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1,
              progress: bool = True, append: bool = False) -> int:
-    """Run the deck with ``-var out OUT``; return LAMMPS' exit status. Thermo lines with
-    Time and c_fill[1] columns update the progress bar. ``append``: a resumed run (the
-    screen copy is appended to)."""
-    from . import lmp_command, lmp_env
+    """Run the deck with ``-var out OUT``; return LAMMPS' exit status (the progress bar and
+    the logs: sphcast.casting.run.run_lammps). ``append``: a resumed run."""
 
     out.mkdir(parents=True, exist_ok=True)
     vars_ = dict(variables)
@@ -160,56 +119,17 @@ def run_case(deck: Path, out: Path, variables: dict[str, str], np_ranks: int = 1
     if "here" in dvars and "here" not in variables:
         # the deck's folder, for the files it includes (the plate's thermal.lmp)
         vars_["here"] = str(deck.parent.resolve())
-    # -log opens its file for writing: a resumed run would empty the log of the run it
-    # continues (whose thermo times the pictures use), so it logs only from the deck's own
-    # 'log ... append'
-    log = "none" if append else str(out / "log.lammps")
-    cmd = lmp_command() + ["-in", str(deck), "-log", log, "-nocite"]
-    for k, v in vars_.items():
-        cmd += ["-var", k, str(v)]
+    launcher = None
     if np_ranks > 1:
-        from . import mpirun
+        from .. import mpirun
 
         try:
-            cmd = [mpirun(), "-np", str(np_ranks)] + cmd
+            launcher = [mpirun(), "-np", str(np_ranks)]
         except FileNotFoundError as e:
             raise FillError(f"--np: {e}") from None
-    env = lmp_env()
-    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
-    bar = Progress() if progress else None
-    tend = None
-    cols = None
-    screen = open(out / "screen.txt", "a" if append else "w")
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=env, bufsize=1)
-    try:
-        for line in proc.stdout:
-            screen.write(line)
-            w = line.split()
-            if line.startswith("sphcast fill: tend"):
-                tend = float(w[-1])
-            elif w and w[0] == "Step" and "Time" in w:
-                cols = {name: k for k, name in enumerate(w)}
-            elif cols and len(w) == len(cols) and w[0].isdigit() and bar and tend:
-                try:
-                    t = float(w[cols["Time"]])
-                    fc = cols.get("v_fill", cols.get("c_fill[1]"))
-                    fill = float(w[fc]) if fc is not None else float("nan")
-                except ValueError:
-                    continue
-                bar.update(t / tend, f"fill {100 * fill:5.1f}%  t {t:.3f}/{tend:.3f} s")
-            elif line.startswith("ERROR"):
-                sys.stderr.write(("\n" if bar and bar.tty else "") + line)
-        rc = proc.wait()
-    except KeyboardInterrupt:
-        proc.terminate()
-        proc.wait()
-        raise
-    finally:
-        screen.close()
-        if bar:
-            bar.done()
-    return rc
+    from .run import run_lammps
+
+    return run_lammps(deck, out, vars_, launcher, progress=progress, append=append)
 
 
 # ---------------------------------------------------------------------------- reading
@@ -224,7 +144,7 @@ def read_frames(out: Path):
     """The metal dump frames in time order: a list of dicts (step, file, id, x (n,3),
     v (n,3), and every other dumped column by its name), read by sphcast.io.read_dump (one
     file per frame: the number of atoms grows). Empty frames are left out."""
-    from .io import read_dump
+    from ..io import read_dump
 
     files = sorted(out.glob("metal.*.dump"), key=_step_of)
     frames = []
@@ -267,7 +187,7 @@ def frame_times(out: Path, frames) -> np.ndarray:
 def _step_time_table(out: Path) -> np.ndarray:
     """(step, time) from the thermo lines of the log, one time per step (the last one
     logged: a resumed run logs again the steps after its restart file)."""
-    from .io import read_thermo
+    from ..io import read_thermo
 
     log = out / "log.lammps"
     rows = {}
@@ -287,7 +207,7 @@ def read_arrival(out: Path) -> np.ndarray:
     p = out / "wall.arrival"
     if not p.exists():
         raise FillError(f"{p}: missing (the run did not finish)")
-    from .io import read_dump
+    from ..io import read_dump
 
     d = read_dump(p)
     return np.stack([d["id"], d["type"], d["x"], d["y"], d["z"], d["c_fill[3]"]], axis=1)
@@ -397,7 +317,7 @@ def analyse(out: Path, dx: float, q: float | None = None, volume: float | None =
             frames=None, hb: float | None = None) -> dict:
     """Fill metrics and the surface profiles at the strip's instants (summary.json). With hb
     (in.plate's ``-var pour head``, the basin's head in m) the ideal fill time is the
-    falling-head one (sphcast.plate.head_fill_time), not V/Q, and there is no rho0 Q t check
+    falling-head one (sphcast.casting.plate.head_fill_time), not V/Q, and there is no rho0 Q t check
     (the rate falls: the deck writes it in fill.txt's column pour_rate)."""
     from .plate import cavity_volume, head_fill_time
 
@@ -634,7 +554,7 @@ def is_case_file(case: str | Path) -> bool:
     """A case file (CASE.toml) or a folder holding case.toml: run by sphcast.casting."""
     p = Path(case)
     if not p.exists() and not p.is_absolute():
-        from . import _HERE
+        from .. import _HERE
 
         alt = _HERE / "inputs" / Path(*p.parts[1:]) if p.parts and p.parts[0] == "inputs" else p
         p = alt if alt.exists() else p

@@ -1,7 +1,7 @@
 """fix sphcast/thermal against exact solutions; writes docs/figures/thermal_*.png.
 
-    python -m sphcast.thermal_check [--out docs]
-    python -m sphcast.thermal_check --plate PLATE_OUT     (plot a plate run's last dump)
+    sphcast thermal-check [--out docs]
+    sphcast thermal-check --plate PLATE_OUT     (plot a plate run's last dump)
 
 Cases (inputs/thermal/in.bar, a quasi-1D 2D bar of particles at rest, dx = 1 mm,
 rho = 1000 kg/m^3, cp = 1000 J/kg/K, k = 1 W/m/K, so alpha = 1e-6 m^2/s):
@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import lammps as make_lammps
-from .bench import find_deck
+from .. import lammps as make_lammps
+from ..io import find_input as find_deck
 
 RHO, CP, K = 1000.0, 1000.0, 1.0
 ALPHA = K / (RHO * CP)
@@ -187,7 +187,7 @@ def newton_case(kernel: str = "cubic", nx: int = 6, ny: int = 4, htc: float = 10
 
 def read_dump(path: Path) -> tuple[float, dict]:
     """The last snapshot of a LAMMPS text dump: (timestep, columns) (sphcast.io's reader)."""
-    from .io import read_dump as last
+    from ..io import read_dump as last
 
     d = last(path)
     return float(d["step"]), d
@@ -225,7 +225,7 @@ def plot_plate(folder: Path, png: Path, fix: str = "therm") -> dict:
         a_.set_xlim(d["box"][0] * 1e3); a_.set_ylim(d["box"][2] * 1e3)
     title = f"step {step:.0f}" + (f", t = {t:.3f} s" if t is not None else "")
     ax[0].set_title(f"plate, temperature ({title})"); ax[1].set_title("solid fraction")
-    fg.text(0.01, 0.01, f"python -m sphcast.thermal_check --plate {folder.name}", fontsize=7)
+    fg.text(0.01, 0.01, f"sphcast thermal-check --plate {folder.name}", fontsize=7)
     fg.tight_layout(); fg.savefig(png, dpi=120); plt.close(fg)
     return {"step": step, "time": t, "n": len(T), "T_min": float(T.min()), "T_max": float(T.max()),
             "T_mean": float(T.mean()), "fs_max": float(fs.max()), "n_stopped": int((fs >= 0.5).sum())}
@@ -260,7 +260,7 @@ def main(argv=None) -> int:
     res["stefan_mush2K"] = {"times": st_mush["times"], "err": st_mush["err"]}
     res["newton"] = {k: nw[k] for k in ("biot", "q1", "q_exact", "q_err", "max_err", "energy")}
     res["wall_s"] = time.perf_counter() - t0
-    res["command"] = "python -m sphcast.thermal_check"
+    res["command"] = "sphcast thermal-check"
     (out / "thermal.json").write_text(json.dumps(res, indent=1))
 
     fg, ax = plt.subplots(1, 2, figsize=(11, 4))

@@ -1,6 +1,6 @@
 """Accuracy against cost from ``sphcast batch`` results: writes docs/accuracy-cost.md.
 
-    python -m sphcast.report RESULTS_DIR [RESULTS_DIR ...] [--out docs/accuracy-cost.md]
+    sphcast report RESULTS_DIR [RESULTS_DIR ...] [--out docs/accuracy-cost.md]
 
 For each results folder (``summary.csv`` and ``sweep.toml`` of a batch): a log-log plot of
 each case's error against its reference (``ref_error``) over its wall time, one line per
@@ -237,7 +237,7 @@ def section(sw: dict, out_md: Path, figdir: Path) -> list[str]:
     sweep = sw["dir"] / "sweep.toml"
     L += ["", "Regenerate:", "", "```",
           f"sphcast batch {shlex.quote(str(_shipped(sweep)))} --out {shlex.quote(str(sw['dir']))} --jobs 1",
-          f"python -m sphcast.report {shlex.quote(str(sw['dir']))}",
+          f"sphcast report {shlex.quote(str(sw['dir']))}",
           "```", ""]
     return L
 
@@ -259,7 +259,7 @@ def _shipped(sweep: Path) -> Path:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m sphcast.report", description=__doc__,
+    ap = argparse.ArgumentParser(prog="sphcast report", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results", nargs="+", help="results folders of sphcast batch")
     ap.add_argument("--out", default="docs/accuracy-cost.md")
@@ -280,7 +280,7 @@ def main(argv=None) -> int:
          "against its reference and its wall time. A setup is a choice of everything but the "
          "resolution; its line joins its resolutions. The Pareto front holds the cases that no "
          "other case beats in both time and error.", "",
-         f"Written by `python -m sphcast.report {' '.join(shlex.quote(str(s['dir'])) for s in sweeps)}"
+         f"Written by `sphcast report {' '.join(shlex.quote(str(s['dir'])) for s in sweeps)}"
          f"{'' if a.out == 'docs/accuracy-cost.md' else ' --out ' + shlex.quote(a.out)}` on "
          f"{time.strftime('%Y-%m-%d')}.", ""]
     for sw in sweeps:

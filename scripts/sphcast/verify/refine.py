@@ -1,8 +1,8 @@
 """Martin & Moyce dam break under refinement: is the front error growing, or is the clock?
 
-    python -m sphcast.refine [--ndx 20,40,80,160] [--cache DIR] [--write docs/validation.md]
+    sphcast refine [--ndx 20,40,80,160] [--cache DIR] [--write docs/validation.md]
 
-Runs ``sphcast.cases.dambreak`` (inputs/dambreak/in.dambreak, the deck's defaults: Adami wall,
+Runs ``sphcast.verify.cases.dambreak`` (inputs/dambreak/in.dambreak, the deck's defaults: Adami wall,
 ``tension yes``) at each a/dx, keeps each run's front history Z(T) in ``--cache`` (a run
 already there is not repeated) and scores the front three ways against Martin & Moyce n^2 = 2
 (``sphcast/data/reference/dambreak/``, shipped in the package: M&M pinned their clock at
@@ -156,9 +156,9 @@ def main(argv=None) -> int:
     print(table(rows))
     if a.write:
         md = Path(a.write)
-        from .io import public_argv
+        from ..io import public_argv
 
-        cmd = "python -m sphcast.refine " + " ".join(
+        cmd = "sphcast refine " + " ".join(
             public_argv(argv if argv is not None else sys.argv[1:]))
         figure(rows, md.parent / "figures" / "dambreak_refine.png", cmd)
         text = md.read_text()
@@ -172,7 +172,7 @@ def main(argv=None) -> int:
         js = md.parent / "validation.json"
         if js.exists():    # beside validation.md: the scores and Z(T) (to rescore), the page
             from . import validate_report
-            from .io import atomic_write_text
+            from ..io import atomic_write_text
 
             data = json.loads(js.read_text())
             data["dambreak_refine"] = rows

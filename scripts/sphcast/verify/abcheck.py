@@ -13,7 +13,6 @@ Use it before and after a change that must change no answer (a refactor, a speed
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
@@ -21,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import lmp_command, lmp_env, mpirun
-from .bench import find_deck
-from .io import read_dump
+from .. import lmp_command, lmp_env, mpirun
+from ..io import find_input as find_deck
+from ..io import read_dump
 
 FIELDS = ("x", "y", "z", "vx", "vy", "vz")
 
@@ -93,7 +92,7 @@ def dambreak(dirs: dict[str, Path], tmp: Path, steps: int, nranks: int) -> tuple
         outs[name] = out
     a, b = outs.values()
     # one dump file with several frames: split it into frames first
-    from .io import read_dump_frames
+    from ..io import read_dump_frames
 
     worst, n = 0.0, 0
     fa, fb = (read_dump_frames(o / "frames", sort=True) for o in (a, b))

@@ -1,7 +1,7 @@
 """``sphcast batch SWEEP.toml``: parameter sweeps over decks, one LAMMPS per case.
 
 A sweep file (TOML) names decks and grids of their index variables; every combination is a
-case. Each case runs in its own worker process (``python -m sphcast.batch --worker DIR``,
+case. Each case runs in its own worker process (``sphcast batch --worker DIR``,
 under ``mpirun -np N`` with ``--np N``), through the ``lammps`` module, in its own folder
 ``OUT/cases/<deck>-<hash>``, and leaves there its LAMMPS log and ``metrics.json`` (both
 written to a temporary name and renamed into place, metrics last). A case is finished when
@@ -30,7 +30,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .io import write_atomic  # noqa: F401  (re-exported: sphcast.batch.write_atomic)
+from ..io import write_atomic
+from . import metrics
 
 try:
     import tomllib
@@ -105,7 +106,7 @@ def resolve_deck(name: str, sweep_dir: Path) -> Path | None:
         if c.is_file():
             return c.resolve()
     if not p.is_absolute() and p.parts and p.parts[0] == "inputs":
-        from .bench import find_deck
+        from ..io import find_input as find_deck
 
         try:
             return find_deck("/".join(p.parts[1:])).resolve()
@@ -122,11 +123,6 @@ def deck_variables(text: str) -> set[str]:
         styles.setdefault(m.group(1), m.group(2))
     used = set(re.findall(r"\$\{(\w+)\}", text)) | set(re.findall(r"\bv_(\w+)", text))
     return {n for n, s in styles.items() if s == "index"} | (used - styles.keys())
-
-
-METRIC_BY_DECK = {"in.dambreak": "dambreak", "in.dambreak_stock": "dambreak",
-                  "in.taylor_green": "taylor_green", "in.taylor_green_stock": "taylor_green",
-                  "in.hydrostatic": "hydrostatic", "in.poiseuille": "poiseuille"}
 
 
 def load_sweep(path: str | Path) -> tuple[str, str, list[Case]]:
@@ -170,11 +166,10 @@ def load_sweep(path: str | Path) -> tuple[str, str, list[Case]]:
         label = g.get("label", "")
         if not isinstance(label, str):
             raise SweepError(f"{where}: label must be a string, got {label!r}")
-        metric = g.get("metric", METRIC_BY_DECK.get(Path(deck).name, "none"))
-        if not isinstance(metric, str) or metric_spec(metric) is None:
+        metric = g.get("metric", metrics.for_deck(Path(deck).name))
+        if not isinstance(metric, str) or metrics.get(metric) is None:
             raise SweepError(f"{where}: unknown metric '{metric}' (expected one of "
-                             f"{', '.join(METRICS)}, or stability:CASE with CASE one of "
-                             f"{', '.join(_stability_cases())})")
+                             f"{metrics.describe()})")
         gv = _table(g.get("vars", {}), f"{where}: vars")
         gg = _table(g.get("grid", {}), f"{where}: grid")
         for k in gv:
@@ -207,134 +202,6 @@ def load_sweep(path: str | Path) -> tuple[str, str, list[Case]]:
                 seen.add(c.slug)
                 cases.append(c)
     return name, desc, cases
-
-
-# ----------------------------------------------------------------------------------------
-# metrics: what each deck's case is scored on (sphcast.cases), run inside the worker
-
-def _var(lmp, name: str, default=None) -> str | None:
-    from lammps import LMP_VAR_STRING
-
-    try:
-        v = lmp.extract_variable(name, None, LMP_VAR_STRING)
-    except Exception:
-        return default
-    return default if v is None else v
-
-
-def _gather(lmp, name: str, kind: int, count: int):
-    from .cases import gather
-
-    return gather(lmp, name, kind, count)
-
-
-def _tg_after(lmp) -> None:
-    """The Taylor-Green decks set the vortex up and leave the run to the driver."""
-    tend = float(_var(lmp, "tend", "1.0"))
-    lmp.command(f"variable batch_stop equal time>={tend!r}")
-    lmp.command("fix batch_halt all halt 10 v_batch_stop != 0 error soft")
-    lmp.command("run 1000000000")
-
-
-def _tg_metrics(lmp, rank0: bool) -> dict:
-    from .cases import taylor_green_metrics
-
-    x, v = _gather(lmp, "x", 1, 3), _gather(lmp, "v", 1, 3)
-    t = lmp.get_thermo("time")
-    if not rank0:
-        return {}
-    m = taylor_green_metrics(x, v, t, Re=1.0 / float(_var(lmp, "mu", "0.01")))
-    m["ref_error"] = abs(m["amp_err"])
-    return m
-
-
-def _db_metrics(lmp, rank0: bool) -> dict:
-    from .cases import dambreak_metrics
-
-    x, typ = _gather(lmp, "x", 1, 3), _gather(lmp, "type", 0, 1)
-    if not rank0:
-        return {}
-    m = dambreak_metrics(x, typ, int(float(_var(lmp, "ndx", "20"))),
-                         _var(lmp, "out", "dambreak") + ".front")
-    m["ref_error"] = m["mean_rel_err"]
-    return m
-
-
-def _hy_metrics(lmp, rank0: bool) -> dict:
-    from .cases import hydrostatic_metrics
-
-    x, v = _gather(lmp, "x", 1, 3), _gather(lmp, "v", 1, 3)
-    rho, typ = _gather(lmp, "rho", 1, 1), _gather(lmp, "type", 0, 1)
-    if not rank0:
-        return {}
-    m = hydrostatic_metrics(x, v, rho, typ, int(float(_var(lmp, "ndx", "45"))))
-    m["ref_error"] = m["rms_p"]
-    return m
-
-
-def _po_metrics(lmp, rank0: bool) -> dict:
-    from .cases import poiseuille_metrics
-
-    x, v, typ = _gather(lmp, "x", 1, 3), _gather(lmp, "v", 1, 3), _gather(lmp, "type", 0, 1)
-    t = lmp.get_thermo("time")
-    if not rank0:
-        return {}
-    fl = typ == 1
-    m = poiseuille_metrics(x[fl], v[fl], t)
-    m["ref_error"] = m["rms_u"]
-    return m
-
-
-def _stability_cases() -> list[str]:
-    from .stability import CASES
-
-    return [c.name for c in CASES]
-
-
-def _stability_metric(name: str):
-    """stability:CASE: the stability suite's verdict (sphcast.stability.judge with the case's
-    g, height scale and progress threshold) from the diagnostics that
-    inputs/stability/diag.lmp wrote into the case folder (the worker passes -var diag)."""
-    from . import stability
-
-    case = stability.case_by_name(name)
-
-    def score(lmp, rank0: bool, finished: bool = True) -> dict:
-        if not rank0:
-            return {}
-        import numpy as np
-
-        diag = Path("stability.diag")
-        rows = stability.read_diag(diag) if diag.exists() else np.zeros((0, len(stability.COLUMNS)))
-        # adaptive: the step floor is checked; a fixed-step (stock) run meets it trivially
-        v = stability.judge(rows, g=case.g, lref=case.lref, adaptive=True, finished=finished,
-                            progress_min=case.progress[0] if case.progress else None)
-        keep = ("survived", "drho_max", "drho_bulk_max", "nover_max", "lost", "inside", "nout",
-                "energy_gain", "dt_min_ratio", "vmax", "progress", "t_first_fail")
-        return {"ref_error": v.get("drho_max"), **{k: v[k] for k in keep if k in v},
-                "fails": "; ".join(v["fails"])}
-
-    return None, score, f"max |rho/rho0 - 1| (stability case {name}; 'survived' has the verdict)"
-
-
-def metric_spec(metric: str):
-    """(run after the deck or None, metrics(lmp, rank0), what ref_error is) of a metric
-    name, or None if there is no such metric."""
-    if metric in METRICS:
-        return METRICS[metric]
-    if metric.startswith("stability:") and metric.split(":", 1)[1] in _stability_cases():
-        return _stability_metric(metric.split(":", 1)[1])
-    return None
-
-
-# name: (run after the deck or None, metrics(lmp, rank0), what ref_error is)
-METRICS = {
-    "dambreak": (None, _db_metrics, "mean |dT|/T of the surge front against Martin & Moyce"),
-    "taylor_green": (_tg_after, _tg_metrics, "|amplitude error| of the vortex at tend"),
-    "hydrostatic": (None, _hy_metrics, "RMS pressure error / (rho0 g H)"),
-    "poiseuille": (None, _po_metrics, "RMS |u - u_exact| / u_max of the start-up profile at tend"),
-    "none": (None, lambda lmp, rank0: {}, ""),
-}
 
 
 def final_thermo(lmp, header: list[str]) -> dict:
@@ -490,18 +357,15 @@ def run_worker(case_dir: str | Path) -> int:
     if rank0:
         attempt = (int(af.read_text()) if af.exists() else 0) + 1
         write_atomic(af, f"{attempt}\n")
-    after, score, ref_kind = metric_spec(spec["metric"])
+    metric = metrics.get(spec["metric"])
+    if metric is None:
+        raise SystemExit(f"sphcast batch worker: unknown metric {spec['metric']!r}")
     part = case_dir / ".log.lammps.part"
     args = ["-screen", "none", "-log", str(part), "-nocite"]
     for k, v in spec["vars"].items():
         args += ["-var", k, v]
-    if spec["metric"].startswith("stability:"):
-        # the suite's diagnostics, written to stability.diag in the case folder (a rerun of
-        # an interrupted case starts the file again)
-        from .stability import diag_deck
-
-        (case_dir / "stability.diag").unlink(missing_ok=True)
-        args += ["-var", "diag", str(diag_deck())]
+    if metric.deck_args is not None:
+        args += metric.deck_args(case_dir)
     m: dict = {"case": spec["case"], "deck": spec["deck"], "group": spec["group"],
                "vars": spec["vars"], "metric": spec["metric"], "status": "ok", "message": "",
                "attempt": attempt, "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -510,7 +374,7 @@ def run_worker(case_dir: str | Path) -> int:
     wall = float("nan")
     lmp = None
     try:
-        from . import lammps as make_lammps
+        from .. import lammps as make_lammps
 
         lmp = make_lammps(args)
         me, nprocs = lmp.extract_setting("world_rank"), lmp.extract_setting("world_size")
@@ -524,10 +388,10 @@ def run_worker(case_dir: str | Path) -> int:
                 m["attempt"] = attempt
         t0 = time.perf_counter()
         lmp.file(str((case_dir / spec["deck_path"]).resolve()))
-        if after is not None:
-            after(lmp)
+        if metric.after is not None:
+            metric.after(lmp)
         wall = time.perf_counter() - t0
-        m.update(score(lmp, rank0))
+        m.update(metric.score(lmp, rank0))
         try:
             header = list(lmp.last_thermo() or {})
         except Exception:
@@ -543,11 +407,10 @@ def run_worker(case_dir: str | Path) -> int:
         m["status"] = "error"
         m["message"] = first.removeprefix("ERROR: ")
         m["message_detail"] = "\n".join(lines[1:])
-        if spec["metric"].startswith("stability:"):
-            # a run that fails is a verdict too (as in sphcast.stability: "run failed", and
-            # the maxima of the rows written before)
+        if metric.verdict_on_error:
+            # a run that fails is a verdict too (the stability suite's "run failed", say)
             try:
-                m.update(score(lmp, rank0, finished=False))
+                m.update(metric.score(lmp, rank0, finished=False))
             except Exception as e2:
                 m["message_detail"] += f"\nscoring the diagnostics failed: {e2}"
     if lmp is not None:
@@ -562,7 +425,7 @@ def run_worker(case_dir: str | Path) -> int:
         return 0
     m["wall_s"] = wall
     m["wall_total_s"] = time.perf_counter() - t_start
-    m["ref_error_kind"] = ref_kind
+    m["ref_error_kind"] = metric.doc
     if part.exists():
         text = part.read_text(errors="replace")
         os.replace(part, case_dir / "log.lammps")
@@ -598,51 +461,45 @@ def _clean(v):
 # the runner
 
 class Progress:
-    """A plain-text progress bar on stderr: redrawn in place on a terminal, and a line per
-    finished case either way."""
+    """The sweep's progress on stderr: a tqdm bar (drawn on a terminal only) and a line per
+    finished case either way ("[ 3/28] ok  SLUG  VARS")."""
 
     def __init__(self, total: int, done: int, quiet: bool = False, stream=None):
+        from tqdm import tqdm
+
         self.total, self.done, self.quiet = total, done, quiet
         self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.t0 = time.monotonic()
+        tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.n_ok = self.n_err = 0
         self.running = 0
+        self.bar = tqdm(total=total, initial=done, file=self.stream, unit="case",
+                        disable=quiet or not tty, dynamic_ncols=True, leave=False)
 
-    def _bar(self) -> str:
-        w = 30
-        f = self.done / self.total if self.total else 1.0
-        el = int(time.monotonic() - self.t0)
-        return (f"[{'#' * int(w * f)}{'.' * (w - int(w * f))}] {self.done}/{self.total} "
-                f"ok {self.n_ok} failed {self.n_err} running {self.running} "
-                f"{el // 60}:{el % 60:02d}")
+    def _counts(self) -> str:
+        return f"ok {self.n_ok} failed {self.n_err} running {self.running}"
 
     def draw(self) -> None:
-        if self.tty and not self.quiet:
-            self.stream.write("\r\x1b[K" + self._bar())
-            self.stream.flush()
+        self.bar.n = self.done
+        self.bar.set_postfix_str(self._counts(), refresh=True)
 
     def event(self, msg: str) -> None:
         if self.quiet:
             return
-        if self.tty:
-            self.stream.write("\r\x1b[K")
         w = len(str(self.total))
-        self.stream.write(f"[{self.done:{w}d}/{self.total}] {msg}\n")
-        self.stream.flush()
+        self.bar.write(f"[{self.done:{w}d}/{self.total}] {msg}", file=self.stream)
         self.draw()
 
     def close(self) -> None:
-        if self.quiet:
-            return
-        if self.tty:
-            self.stream.write("\r\x1b[K")
-        self.stream.write(self._bar() + "\n")
-        self.stream.flush()
+        self.bar.close()
+        if not self.quiet:
+            el = int(self.bar.format_dict.get("elapsed", 0))
+            self.stream.write(f"{self.done}/{self.total} cases, {self._counts()}, "
+                              f"{el // 60}:{el % 60:02d}\n")
+            self.stream.flush()
 
 
 def _mpirun() -> str:
-    from . import mpirun
+    from .. import mpirun
 
     try:
         return mpirun()
@@ -847,7 +704,7 @@ def run_sweep(sweep: str, out: str | None = None, jobs: int | None = None, np_: 
                 c = queue.pop(0)
                 d = cdir / c.slug
                 _prepare(d, c)
-                cmd = launcher + [sys.executable, "-m", "sphcast.batch", "--worker", str(d)]
+                cmd = launcher + [sys.executable, "-m", "sphcast.sweep.batch", "--worker", str(d)]
                 running[c.slug] = (runner.start(cmd, d, env, d / "worker.out"), c,
                                    time.monotonic())
             prog.running = len(running)
@@ -943,7 +800,7 @@ if __name__ == "__main__":
         sys.exit(run_worker(sys.argv[2]))
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m sphcast.batch", description=__doc__,
+    ap = argparse.ArgumentParser(prog="sphcast batch", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     _arguments(ap)
     sys.exit(main(ap.parse_args()))
