@@ -1,0 +1,1 @@
+"""Verification: validation against exact solutions and experiments (`sphcast validate`, `sphcast refine`), the stability suite (`sphcast stability`), the benchmarks (`sphcast bench`, `sphcast scaling`, `sphcast ab-restart`), build comparison (`sphcast ab-check`), and the sweep metrics of these cases (`sphcast.verify.metrics`)."""

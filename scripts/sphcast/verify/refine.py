@@ -172,13 +172,13 @@ def main(argv=None) -> int:
         js = md.parent / "validation.json"
         if js.exists():    # beside validation.md: the scores and Z(T) (to rescore), the page
             from . import validate_report
-            from ..io import atomic_write_text
+            from ..io import write_atomic
 
             data = json.loads(js.read_text())
             data["dambreak_refine"] = rows
             data.setdefault("provenance", {})["dambreak_refine"] = {
                 "command": cmd, "date": time.strftime("%Y-%m-%d", time.gmtime())}
-            atomic_write_text(js, json.dumps(data, indent=1))
+            write_atomic(js, json.dumps(data, indent=1))
             validate_report.write(md.parent)
     return 0
 
