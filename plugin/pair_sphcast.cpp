@@ -39,6 +39,8 @@
 #include <cmath>
 #include <algorithm>
 #include <cstring>
+#include <type_traits>
+#include <variant>
 
 #include <Eigen/Dense>
 
@@ -527,94 +529,97 @@ void PairSPHCast::precompute()
 
 /* ---------------------------------------------------------------------- */
 
+namespace {
+// an alternative of a policy axis: the policy's type, chosen at run time by a std::variant
+template <class T> struct Tag {
+  using type = T;
+};
+// one variant per policy axis; with SPHCAST_BASE_ONLY only the base policy of each
+template <class Full, class Base> using Axis = std::conditional_t<BASE_ONLY, Base, Full>;
+using KernelAxis = Axis<std::variant<Tag<CubicSpline<2>>, Tag<CubicSpline<3>>, Tag<WendlandC2<2>>,
+                                     Tag<WendlandC2<3>>>,
+                        std::variant<Tag<CubicSpline<2>>, Tag<CubicSpline<3>>>>;
+using ViscAxis = Axis<std::variant<Tag<LaminarViscosity>, Tag<ArtificialViscosity>, Tag<NoViscosity>>,
+                      std::variant<Tag<LaminarViscosity>>>;
+using ShiftAxis = Axis<std::variant<Tag<NoShift>, Tag<FickianShift>>, std::variant<Tag<NoShift>>>;
+using DiffAxis = Axis<std::variant<Tag<MolteniDiffusion>, Tag<FourtakasDiffusion>, Tag<NoDiffusion>>,
+                      std::variant<Tag<MolteniDiffusion>>>;
+using WallAxis = Axis<std::variant<NoWall, PaperWall, AdamiWall>, std::variant<AdamiWall>>;
+using CorrAxis = Axis<std::variant<Tag<Corrections<NoKgc, NoTensile>>, Tag<Corrections<Kgc, NoTensile>>,
+                                   Tag<Corrections<NoKgc, MonaghanTensile>>,
+                                   Tag<Corrections<Kgc, MonaghanTensile>>>,
+                      std::variant<Tag<Corrections<NoKgc, NoTensile>>>>;
+}    // namespace
+
+/* ----------------------------------------------------------------------
+   one force call: the per-particle records, the kgc matrices, the pair pass with its
+   policies chosen once (one std::visit over the axes; init_style has refused with
+   SPHCAST_BASE_ONLY every setting outside the base policies), the shift's communication
+------------------------------------------------------------------------- */
+
 void PairSPHCast::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
   precompute();
-  if (domain->dimension == 3) dispatch_kernel<3>();
-  else dispatch_kernel<2>();
-}
+  const int dim = domain->dimension;
 
-// With SPHCAST_BASE_ONLY each dispatcher instantiates only its base policy (if constexpr);
-// init_style has refused every other configuration.
-template <int DIM> void PairSPHCast::dispatch_kernel()
-{
-  if constexpr (BASE_ONLY) {
-    dispatch_visc<CubicSpline<DIM>>();
-  } else {
+  // the policies of this call, one alternative per axis
+  KernelAxis kernel = Tag<CubicSpline<2>>();
+  if (dim == 3) kernel = Tag<CubicSpline<3>>();
+  ViscAxis visc = Tag<LaminarViscosity>();
+  ShiftAxis shift = Tag<NoShift>();
+  DiffAxis diff = Tag<MolteniDiffusion>();
+  CorrAxis corr = Tag<Corrections<NoKgc, NoTensile>>();
+  const sphcast::WallView view = wallsrc ? wallsrc->wall_view() : sphcast::WallView{};
+  AdamiWall adami;
+  adami.normal = view.normal;
+  adami.vtilde = view.vtilde;
+  adami.noslip = wall_noslip != 0;
+  WallAxis wall = adami;
+  if constexpr (!BASE_ONLY) {
     if (kernel_kind == KERNEL_WENDLAND) {
-      if (kgc_on) kgc_matrices<WendlandC2<DIM>>();
-      dispatch_visc<WendlandC2<DIM>>();
-    } else {
-      if (kgc_on) kgc_matrices<CubicSpline<DIM>>();
-      dispatch_visc<CubicSpline<DIM>>();
+      if (dim == 3) kernel = Tag<WendlandC2<3>>();
+      else kernel = Tag<WendlandC2<2>>();
+    }
+    if (visc_kind == VISC_ARTIFICIAL) visc = Tag<ArtificialViscosity>();
+    else if (visc_kind == VISC_NONE) visc = Tag<NoViscosity>();
+    if (shift_on) shift = Tag<FickianShift>();
+    if (diff_kind == DIFF_FOURTAKAS) diff = Tag<FourtakasDiffusion>();
+    else if (diff_kind == DIFF_NONE) diff = Tag<NoDiffusion>();
+    if (kgc_on && tensile_on) corr = Tag<Corrections<Kgc, MonaghanTensile>>();
+    else if (kgc_on) corr = Tag<Corrections<Kgc, NoTensile>>();
+    else if (tensile_on) corr = Tag<Corrections<NoKgc, MonaghanTensile>>();
+    if (!wallsrc) wall = NoWall();
+    else if (wall_model == 0) {
+      PaperWall paper;
+      paper.normal = view.normal;
+      paper.vtilde = view.vtilde;
+      paper.approach = wall_approach != 0;
+      wall = paper;
     }
   }
-}
 
-template <class Kernel> void PairSPHCast::dispatch_visc()
-{
-  if constexpr (BASE_ONLY) {
-    dispatch_shift<Kernel, LaminarViscosity>();
-  } else {
-    if (visc_kind == VISC_LAMINAR) dispatch_shift<Kernel, LaminarViscosity>();
-    else if (visc_kind == VISC_ARTIFICIAL) dispatch_shift<Kernel, ArtificialViscosity>();
-    else dispatch_shift<Kernel, NoViscosity>();
+  // kgc: every particle's correction matrix (with its ghosts'), which the pair pass reads
+  if constexpr (!BASE_ONLY) {
+    if (kgc_on)
+      std::visit([&](auto k) { kgc_matrices<typename decltype(k)::type>(); }, kernel);
   }
-}
 
-template <class Kernel, class Visc> void PairSPHCast::dispatch_shift()
-{
-  if constexpr (BASE_ONLY) {
-    dispatch_wall<Kernel, Visc, NoShift>();
-  } else {
+  // the pair pass
+  std::visit(
+      [&](auto k, auto v, auto s, auto d, const auto &w, auto c) {
+        using W = std::decay_t<decltype(w)>;
+        eval<typename decltype(k)::type, typename decltype(v)::type, typename decltype(s)::type,
+             typename decltype(d)::type, W, typename decltype(c)::type>(w);
+      },
+      kernel, visc, shift, diff, wall, corr);
+
+  // shifting: the ghosts' colour-gradient sums back to their owners
+  if constexpr (!BASE_ONLY) {
     if (shift_on) {
-      dispatch_wall<Kernel, Visc, FickianShift>();
       comm_stage = COMM_SHIFT;
       if (force->newton_pair) comm->reverse_comm(this);
-    } else
-      dispatch_wall<Kernel, Visc, NoShift>();
-  }
-}
-
-template <class Kernel, class Visc, class Shift> void PairSPHCast::dispatch_wall()
-{
-  if constexpr (!BASE_ONLY) {
-    if (!wallsrc) {
-      dispatch_ev<Kernel, Visc, Shift>(NoWall());
-      return;
     }
-  }
-  const sphcast::WallView view = wallsrc->wall_view();
-  const double *const *normal = view.normal;
-  const double *const *vtilde = view.vtilde;
-  if constexpr (!BASE_ONLY) {
-    if (wall_model == 0) {
-      PaperWall w;
-      w.normal = normal;
-      w.vtilde = vtilde;
-      w.approach = wall_approach != 0;
-      dispatch_ev<Kernel, Visc, Shift>(w);
-      return;
-    }
-  }
-  AdamiWall w;
-  w.normal = normal;
-  w.vtilde = vtilde;
-  w.noslip = wall_noslip != 0;
-  dispatch_ev<Kernel, Visc, Shift>(w);
-}
-
-template <class Kernel, class Visc, class Shift, class Wall>
-void PairSPHCast::dispatch_ev(const Wall &wall)
-{
-  if constexpr (BASE_ONLY) {
-    dispatch_corr<Kernel, Visc, Shift, MolteniDiffusion>(wall);
-  } else {
-    if (diff_kind == DIFF_MOLTENI) dispatch_corr<Kernel, Visc, Shift, MolteniDiffusion>(wall);
-    else if (diff_kind == DIFF_FOURTAKAS)
-      dispatch_corr<Kernel, Visc, Shift, FourtakasDiffusion>(wall);
-    else dispatch_corr<Kernel, Visc, Shift, NoDiffusion>(wall);
   }
 }
 
@@ -647,21 +652,6 @@ void PairSPHCast::init_policy(FourtakasDiffusion &d)
   d.rho0_B = rho0_B;
   d.set_gamma(gamma);
   gravity_.get(update->setupflag, d.g);    // sphcast_gravity.h
-}
-
-template <class Kernel, class Visc, class Shift, class Diff, class Wall>
-void PairSPHCast::dispatch_corr(const Wall &wall)
-{
-  using C00 = Corrections<NoKgc, NoTensile>;
-  if constexpr (BASE_ONLY) {
-    eval<Kernel, Visc, Shift, Diff, Wall, C00>(wall);
-  } else {
-    if (!kgc_on && !tensile_on) eval<Kernel, Visc, Shift, Diff, Wall, C00>(wall);
-    else if (!tensile_on) eval<Kernel, Visc, Shift, Diff, Wall, Corrections<Kgc, NoTensile>>(wall);
-    else if (!kgc_on)
-      eval<Kernel, Visc, Shift, Diff, Wall, Corrections<NoKgc, MonaghanTensile>>(wall);
-    else eval<Kernel, Visc, Shift, Diff, Wall, Corrections<Kgc, MonaghanTensile>>(wall);
-  }
 }
 
 /* ----------------------------------------------------------------------

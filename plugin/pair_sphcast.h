@@ -150,13 +150,6 @@ class PairSPHCast : public Pair {
   template <class Kernel, class Visc, class Shift, class Diff, class Wall, class Corr>
   void eval(const Wall &);
   template <class Kernel> void kgc_matrices();
-  template <int DIM> void dispatch_kernel();
-  template <class Kernel> void dispatch_visc();
-  template <class Kernel, class Visc> void dispatch_shift();
-  template <class Kernel, class Visc, class Shift> void dispatch_wall();
-  template <class Kernel, class Visc, class Shift, class Wall> void dispatch_ev(const Wall &);
-  template <class Kernel, class Visc, class Shift, class Diff, class Wall>
-  void dispatch_corr(const Wall &);
 };
 
 }    // namespace LAMMPS_NS

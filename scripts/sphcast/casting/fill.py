@@ -563,7 +563,7 @@ def is_case_file(case: str | Path) -> bool:
 
 def main(args) -> int:
     if is_case_file(args.case):
-        from .casting.run import main_case
+        from .run import main_case
 
         return main_case(args)
     if args.dx:

@@ -62,8 +62,8 @@ def compare(a_files: list[Path], b_dir: Path, rho: str) -> tuple[int, float]:
 
 
 def plate(dirs: dict[str, Path], tmp: Path, t_end: float, nranks: int) -> tuple[int, float]:
-    from .casting.case import load_case
-    from .casting.run import prepare
+    from ..casting.case import load_case
+    from ..casting.run import prepare
 
     case = load_case(find_deck("casting/plate") / "case.toml")
     prep = tmp / "plate"
