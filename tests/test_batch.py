@@ -320,6 +320,26 @@ def test_report_pareto(tmp_path):
     assert "Lost atoms" in md
 
 
+def test_report_shows_a_casting_resolution_study(tmp_path):
+    """sphcast report --casting: the shipped plate study (docs/plate_resolution.json, made by
+    sphcast fill inputs/casting/plate --dx ...) becomes a section with one row per dx, its
+    wall time beside its answers; a missing file is an error that names the option."""
+    study = ROOT / "docs" / "plate_resolution.json"
+    rows = json.loads(study.read_text())["rows"]
+    out = tmp_path / "accuracy-cost.md"
+    p = subprocess.run([sys.executable, "-m", "sphcast.sweep.report", "--casting", str(study),
+                        "--out", str(out)], env=env(), capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    md = out.read_text()
+    assert "## casting: plate" in md and "| dx (mm) | wall time (s) |" in md
+    for r in rows:
+        assert f"| {r['dx'] * 1e3:g} | {r['wall_s']:.0f} |" in md
+    bad = subprocess.run([sys.executable, "-m", "sphcast.sweep.report", "--casting",
+                          str(tmp_path / "none.json"), "--out", str(out)], env=env(),
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "--casting" in bad.stderr and "none.json" in bad.stderr
+
+
 def test_stability_sweep_judges_as_the_suite(tmp_path):
     """`sphcast stability --sweep` writes the suite as a sweep (metric
     stability:CASE); `sphcast batch` on it gives each run the verdict and max |rho/rho0 - 1|

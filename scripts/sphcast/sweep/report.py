@@ -16,7 +16,6 @@ import argparse
 import csv
 import json
 import math
-import re
 import shlex
 import sys
 import time
@@ -258,15 +257,48 @@ def _shipped(sweep: Path) -> Path:
     return sweep
 
 
+def casting_section(path: Path) -> list[str]:
+    """A casting case's resolution study (its resolution.json) as a section: the casting
+    answers against dx with each run's wall time (sphcast.casting.resolution's table)."""
+    from ..casting.resolution import markdown
+
+    res = json.loads(path.read_text())
+    body = markdown(res).splitlines()
+    rows = res["rows"]
+    walls = [r["wall_s"] for r in rows if r.get("wall_s")]
+    words = res.get("command", "").split()
+    name = res.get("case") or (Path(words[2]).stem if len(words) > 2 and words[1] == "fill"
+                               else path.parent.name)
+    L = [f"## casting: {name}", ""]
+    dxs = ", ".join(f"{r['dx'] * 1e3:g}" for r in rows)
+    L += ["The casting's answers against dx, each run's wall time beside them "
+          f"({len(rows)} runs, {dxs} mm"
+          + (f"; {min(walls):.0f} to {max(walls):.0f} s of wall time" if walls else "")
+          + "). Pick the coarsest dx whose answers are within the tolerance you need of the "
+          "finest run's: a value marked * is within the two finest runs' spread.", ""]
+    L += body[2:]          # the table, without the study's own title
+    return L + [""]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="sphcast report", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("results", nargs="+", help="results folders of sphcast batch")
+    ap.add_argument("results", nargs="*", help="results folders of sphcast batch")
+    ap.add_argument("--casting", nargs="+", default=[], metavar="JSON",
+                    help="resolution studies of casting cases (OUT/resolution.json of "
+                         "sphcast fill CASE --dx D1,D2,...), each a section")
     ap.add_argument("--out", default="docs/accuracy-cost.md")
     ap.add_argument("--figures", default=None, help="folder of the PNGs (default: OUT's folder/figures)")
     a = ap.parse_args(argv)
     out = Path(a.out)
     figdir = Path(a.figures) if a.figures else out.parent / "figures"
+    if not a.results and not a.casting:
+        ap.error("give results folders of sphcast batch, --casting JSON, or both")
+    for f in a.casting:
+        if not Path(f).is_file():
+            print(f"sphcast report: error: --casting {f}: no such file (a resolution.json of "
+                  "sphcast fill CASE --dx D1,D2,...)", file=sys.stderr)
+            return 2
     sweeps = []
     for d in a.results:
         d = Path(d)
@@ -281,15 +313,14 @@ def main(argv=None) -> int:
          "resolution; its line joins its resolutions. The Pareto front holds the cases that no "
          "other case beats in both time and error.", "",
          f"Written by `sphcast report {' '.join(shlex.quote(str(s['dir'])) for s in sweeps)}"
-         f"{'' if a.out == 'docs/accuracy-cost.md' else ' --out ' + shlex.quote(a.out)}` on "
+         + "".join(f" --casting {shlex.quote(str(f))}" for f in a.casting[:1])
+         + "".join(f" {shlex.quote(str(f))}" for f in a.casting[1:])
+         + f"{'' if a.out == 'docs/accuracy-cost.md' else ' --out ' + shlex.quote(a.out)}` on "
          f"{time.strftime('%Y-%m-%d')}.", ""]
     for sw in sweeps:
         L += section(sw, out, figdir)
-    # a hand-written reading of the tables, between <!-- notes --> and <!-- /notes -->, is kept
-    if out.exists():
-        m = re.search(r"<!-- notes -->.*?<!-- /notes -->", out.read_text(), re.S)
-        if m:
-            L += [m.group(0), ""]
+    for f in a.casting:
+        L += casting_section(Path(f))
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(L))
     print(f"wrote {out}")
