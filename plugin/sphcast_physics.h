@@ -296,7 +296,7 @@ struct NoWall {
    one-sided reading of the paper's wall, m_b v_fb . grad W only while v_fb . n < 0; otherwise
    (default) the normal reading m_b (v_fb . n)(n . grad W): sliding along the wall changes
    nothing, approaching raises the density, receding lowers it. The one-sided form ratchets
-   the density up near a wall at rest (docs/validation.md). */
+   the density up near a wall at rest (docs/fix_sphcast_wall.md; tests/test_wall.py). */
 struct PaperWall {
   static constexpr bool enabled = true;
   const double *const *normal = nullptr;

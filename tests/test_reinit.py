@@ -191,8 +191,8 @@ def test_complete_target_takes_a_lone_drop_to_rho0_at_once(rho):
     = 0.28-0.36) is relaxed at the rate 1 - G, towards max(G rho + (1 - G) rho0, rho0): after
     one step exactly that; after 10 steps within 2e-4 of rho0. The Shepard target (its own
     density, floored at rho0) lifts a drop below rho0 at THETA = 0.1 only (0.9^10 of the way left:
-    3.5 % for 900) and leaves one above it where it is (the baffle's -4.2 % drop in docs/stability.md,
-    stretched by a wall faster than that rate restores it)."""
+    3.5 % for 900) and leaves one above it where it is (docs/stability.md: with the Shepard target
+    the baffle fails on a density 4.2 % off, with the complete one it survives)."""
     out = {}
     for target in ("complete", "shepard"):
         l = lmp()

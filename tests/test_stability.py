@@ -68,7 +68,7 @@ KNOWN: dict[tuple[str, str], set[str]] = {
     ("inlet", "buffer"): {"rho"},
     # surface: reinit 0.02 + reinit/surface yes + c0fac 20 has no entry: the dam
     # breaks (dambreak_T8, inviscid, mpi) must pass every criterion, and so must the inlet
-    # start-up with the buffer at this size (at dx = 1 mm it does not: 9.5 %)
+    # start-up with the buffer at this size (at dx = 1 mm it does not: 11.1 %, docs/stability.md)
     ("jet", "surface"): {"rho"},
     # shepard: guard + reinit 0.1 towards the Shepard mean density + reinit/surface yes +
     # c0fac 20 has no entry but the jet's: every other case must pass every

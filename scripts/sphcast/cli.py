@@ -23,7 +23,7 @@ REPORTS = {
     "surface-check": ("sphcast.verify.surface_check", "fix sphcast/surface: the square drop"),
     "ab-check": ("sphcast.verify.abcheck", "two plugin builds give the same answers (plate, dam break)"),
     "ab-restart": ("sphcast.verify.ab_restart", "A/B timing of plugin builds on a restart of the plate fill"),
-    "scaling": ("sphcast.verify.scaling", "strong scaling of the plate fill, 1 against N ranks (docs/performance.md)"),
+    "scaling": ("sphcast.verify.scaling", "strong scaling of the plate fill, 1 against N ranks"),
     "mound-compare": ("sphcast.casting.mound_compare", "the plate's mound over the ingate across runs (a figure)"),
 }
 

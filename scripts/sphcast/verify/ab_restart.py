@@ -1,4 +1,4 @@
-"""A/B timing of plugin builds on a restart of the plate fill (docs/performance.md).
+"""A/B timing of plugin builds on a restart of the plate fill.
 
     sphcast ab-restart RUNDIR old=/path/a/sphcastplugin.so,new=/path/b/sphcastplugin.so \
         [--steps 100] [--repeat 4] [--np 1] [--restart restart.a]
