@@ -73,19 +73,29 @@ class Box:
         return [float(v) / 1000.0 for a in range(3) for v in (self.lo[a], self.hi[a])]
 
 
+def named_dimensions(what: str, defaults: dict[str, float], dims: dict, zero_ok=(),
+                     any_sign=()) -> dict[str, float]:
+    """``defaults`` updated with ``dims`` (mm), checked: an unknown name or a size that is not
+    positive (``zero_ok``: may be 0; ``any_sign``: an offset, any value) raises ValueError
+    naming ``what`` (the plate, the step plate) and the words."""
+    unknown = sorted(set(dims) - set(defaults))
+    if unknown:
+        raise ValueError(f"unknown {what} dimension(s): {', '.join(unknown)} "
+                         f"(known: {', '.join(defaults)})")
+    d = dict(defaults)
+    d.update({k: float(v) for k, v in dims.items()})
+    bad = [k for k, v in d.items()
+           if k not in any_sign and not (v > 0.0 or (k in zero_ok and v >= 0.0))]
+    if bad:
+        raise ValueError(f"{what} dimension(s) must be positive: {', '.join(bad)}")
+    return d
+
+
 def dimensions(**dims: float) -> dict[str, float]:
     """The full set of named dimensions (mm): the defaults updated with ``dims``.
 
     Unknown names and non-positive values raise ValueError."""
-    unknown = sorted(set(dims) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown plate dimension(s): {', '.join(unknown)} "
-                         f"(known: {', '.join(DEFAULTS)})")
-    d = dict(DEFAULTS)
-    d.update({k: float(v) for k, v in dims.items()})
-    bad = [k for k, v in d.items() if not (v > 0.0) and not (k == "sprue_gap" and v >= 0.0)]
-    if bad:
-        raise ValueError(f"plate dimension(s) must be positive: {', '.join(bad)}")
+    d = named_dimensions("plate", DEFAULTS, dims, zero_ok=("sprue_gap",))
     if d["gate_width"] > d["plate_width"]:
         raise ValueError("gate_width must not exceed plate_width")
     for k in ("gate_thickness", "runner_thickness"):

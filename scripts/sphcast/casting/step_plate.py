@@ -65,7 +65,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .plate import Box    # an axis-aligned box in mm: name, lo, hi
+from .plate import Box, named_dimensions    # Box: an axis-aligned box in mm: name, lo, hi
 
 #: Named dimensions in mm.
 DEFAULTS: dict[str, float] = {
@@ -110,15 +110,7 @@ def dimensions(**dims: float) -> dict[str, float]:
 
     Unknown names, non-positive sizes and parts that would not touch as described raise
     ValueError."""
-    unknown = sorted(set(dims) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown step-plate dimension(s): {', '.join(unknown)} "
-                         f"(known: {', '.join(DEFAULTS)})")
-    d = dict(DEFAULTS)
-    d.update({k: float(v) for k, v in dims.items()})
-    bad = [k for k, v in d.items() if k != "sprue_y_offset" and not v > 0.0]
-    if bad:
-        raise ValueError(f"step-plate dimension(s) must be positive: {', '.join(bad)}")
+    d = named_dimensions("step-plate", DEFAULTS, dims, any_sign=("sprue_y_offset",))
     t1, t2, t3 = d["step1_thickness"], d["step2_thickness"], d["step3_thickness"]
     if not t1 >= t2 >= t3:
         raise ValueError("the steps must thin along x: step1_thickness >= step2_thickness "
