@@ -536,6 +536,15 @@ template <class T> struct Tag {
 };
 // one variant per policy axis; with SPHCAST_BASE_ONLY only the base policy of each
 template <class Full, class Base> using Axis = std::conditional_t<BASE_ONLY, Base, Full>;
+// v = t where T is one of the variant's alternatives; nothing where it is not (the base-only
+// build, whose axes hold only the base policies: init_style has refused the others)
+template <class T, class V> struct IsAlternative;
+template <class T, class... A>
+struct IsAlternative<T, std::variant<A...>> : std::disjunction<std::is_same<T, A>...> {};
+template <class V, class T> inline void choose(V &v, const T &t)
+{
+  if constexpr (IsAlternative<T, V>::value) v = t;
+}
 using KernelAxis = Axis<std::variant<Tag<CubicSpline<2>>, Tag<CubicSpline<3>>, Tag<WendlandC2<2>>,
                                      Tag<WendlandC2<3>>>,
                         std::variant<Tag<CubicSpline<2>>, Tag<CubicSpline<3>>>>;
@@ -578,24 +587,24 @@ void PairSPHCast::compute(int eflag, int vflag)
   WallAxis wall = adami;
   if constexpr (!BASE_ONLY) {
     if (kernel_kind == KERNEL_WENDLAND) {
-      if (dim == 3) kernel = Tag<WendlandC2<3>>();
-      else kernel = Tag<WendlandC2<2>>();
+      if (dim == 3) choose(kernel, Tag<WendlandC2<3>>());
+      else choose(kernel, Tag<WendlandC2<2>>());
     }
-    if (visc_kind == VISC_ARTIFICIAL) visc = Tag<ArtificialViscosity>();
-    else if (visc_kind == VISC_NONE) visc = Tag<NoViscosity>();
-    if (shift_on) shift = Tag<FickianShift>();
-    if (diff_kind == DIFF_FOURTAKAS) diff = Tag<FourtakasDiffusion>();
-    else if (diff_kind == DIFF_NONE) diff = Tag<NoDiffusion>();
-    if (kgc_on && tensile_on) corr = Tag<Corrections<Kgc, MonaghanTensile>>();
-    else if (kgc_on) corr = Tag<Corrections<Kgc, NoTensile>>();
-    else if (tensile_on) corr = Tag<Corrections<NoKgc, MonaghanTensile>>();
-    if (!wallsrc) wall = NoWall();
+    if (visc_kind == VISC_ARTIFICIAL) choose(visc, Tag<ArtificialViscosity>());
+    else if (visc_kind == VISC_NONE) choose(visc, Tag<NoViscosity>());
+    if (shift_on) choose(shift, Tag<FickianShift>());
+    if (diff_kind == DIFF_FOURTAKAS) choose(diff, Tag<FourtakasDiffusion>());
+    else if (diff_kind == DIFF_NONE) choose(diff, Tag<NoDiffusion>());
+    if (kgc_on && tensile_on) choose(corr, Tag<Corrections<Kgc, MonaghanTensile>>());
+    else if (kgc_on) choose(corr, Tag<Corrections<Kgc, NoTensile>>());
+    else if (tensile_on) choose(corr, Tag<Corrections<NoKgc, MonaghanTensile>>());
+    if (!wallsrc) choose(wall, NoWall());
     else if (wall_model == 0) {
       PaperWall paper;
       paper.normal = view.normal;
       paper.vtilde = view.vtilde;
       paper.approach = wall_approach != 0;
-      wall = paper;
+      choose(wall, paper);
     }
   }
 

@@ -472,6 +472,7 @@ class Progress:
         tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.n_ok = self.n_err = 0
         self.running = 0
+        self.t0 = time.monotonic()
         self.bar = tqdm(total=total, initial=done, file=self.stream, unit="case",
                         disable=quiet or not tty, dynamic_ncols=True, leave=False)
 
@@ -492,7 +493,7 @@ class Progress:
     def close(self) -> None:
         self.bar.close()
         if not self.quiet:
-            el = int(self.bar.format_dict.get("elapsed", 0))
+            el = int(time.monotonic() - self.t0)
             self.stream.write(f"{self.done}/{self.total} cases, {self._counts()}, "
                               f"{el // 60}:{el % 60:02d}\n")
             self.stream.flush()
