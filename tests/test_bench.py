@@ -84,8 +84,13 @@ def fill_folder(d: Path, dx: float = 0.002) -> Path:
 
 
 def test_fills_writes_its_section_at_the_end_of_the_page(tmp_path):
+    """On a page without a fills section, --fills appends one (the committed page's own,
+    if it has one, is taken out first) and leaves the rest as it was."""
+    import re
+
     page = tmp_path / "perf.md"
-    page.write_text(PAGE.read_text())
+    page.write_text(re.sub(r"\n*<!-- fills -->.*?<!-- /fills -->\n?", "\n", PAGE.read_text(),
+                           flags=re.S))
     before = page.read_text()
     d = fill_folder(tmp_path / "fill")
     assert bench.main(["--fills", str(d), "--out", str(page)]) == 0
