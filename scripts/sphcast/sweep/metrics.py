@@ -98,6 +98,9 @@ def describe() -> str:
     """The metric names, for an error message."""
     _load()
     text = ", ".join(_METRICS)
+    if len(_METRICS) == 1 and not _FAMILIES:
+        text += (f"; no module registered metrics under the entry point group {GROUP}: "
+                 "install the package (pip install .) so that its metadata names them")
     for f in _FAMILIES.values():
         text += f", or {f.prefix}:NAME with NAME one of {', '.join(f.names())}"
     return text
